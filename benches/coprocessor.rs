@@ -7,10 +7,10 @@
 //! and would flatter the figure). Target (issue 2): ≥ 50 M lane-cycles/s on one core.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use psoc::coprocessor::{CoprocPrices, Soc};
-use psoc::generator::{LaneBank, LaneEvents};
+use psoc::chip::bank::{LaneBank, LaneEvents};
+use psoc::chip::coprocessor::{CoprocPrices, Soc};
+use psoc::chip::ledger::Entry;
 use psoc::hw::HwModel;
-use psoc::ledger::Entry;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -72,7 +72,7 @@ fn saturating_host(c: &mut Criterion) {
     }
     // The model alone, with a near-free bank.
     let m = load("pcmos-sa1100.json");
-    let op = psoc::lanes::operating_point(&m, None).unwrap();
+    let op = psoc::chip::factory::operating_point(&m, None).unwrap();
     let prices = CoprocPrices::from_model(&m, Some(&op)).unwrap();
     let mut soc = Soc::with_bank(&m, Box::new(CounterBank { lanes: 32, x: 1 }), prices, op.p).unwrap();
     g.bench_function("model_only_32_lanes", |b| {

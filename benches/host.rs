@@ -3,9 +3,9 @@
 //! `psoc host run --masks ideal` does per forward.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use psoc::chip::ledger::Ledger;
 use psoc::host::{FixedMlp, HostScratch};
 use psoc::hw::HwModel;
-use psoc::ledger::Ledger;
 use psoc::mask::{Ideal, MaskSource, MaskVec};
 use psoc::nn::{Dropout, Mlp, MlpSpec};
 use std::hint::black_box;

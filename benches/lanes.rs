@@ -3,9 +3,9 @@
 //! switch evaluations for lane banks.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use psoc::bernoulli::{BernoulliWords, UniformWords};
+use psoc::chip::factory::build_bank;
 use psoc::hw::{EvalMode, GenKind, HwModel, LfsrParams};
-use psoc::lanes::build_bank;
+use psoc::rng::bernoulli::{BernoulliWords, UniformWords};
 use std::hint::black_box;
 
 /// Words per iteration of the throughput benches: 32 KiB, stays in L1/L2.
@@ -73,7 +73,7 @@ fn lane_banks(c: &mut Criterion) {
         let mut bank = build_bank(&model, None, 1).unwrap();
         g.bench_function(name, |b| b.iter(|| black_box(bank.fill_words(&mut buf))));
     }
-    let mut normals = psoc::pcmos::normal::NormalStream::new(1);
+    let mut normals = psoc::rng::normal::NormalStream::new(1);
     let mut zbuf = vec![0.0f64; 2048];
     g.throughput(Throughput::Elements(2048));
     g.bench_function("normal_stream", |b| {

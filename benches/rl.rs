@@ -8,11 +8,11 @@
 //!   products, line search) on 5,000 random steps, without and with input dropout.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use psoc::ddpg::{Ddpg, DdpgParams, UpdateStats};
 use psoc::mask::{Ideal, MaskSource, MaskVec};
 use psoc::nn::Dropout;
-use psoc::replay::{Batch, ReplayPool};
-use psoc::trpo::{Samples, Trpo, TrpoParams};
+use psoc::rl::ddpg::{Ddpg, DdpgParams, UpdateStats};
+use psoc::rl::replay::{Batch, ReplayPool};
+use psoc::rl::trpo::{Samples, Trpo, TrpoParams};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;

@@ -1,10 +1,11 @@
 //! The cycle-level coprocessor: accounting invariants, stalls against closed forms, clock
 //! gating, the exact bit stream the host sees, and the VCD waveform parsed back.
 
-use psoc::coprocessor::{ClockRatio, CoprocPrices, Soc};
-use psoc::generator::{LaneBank, LaneEvents};
+use psoc::chip::bank::{LaneBank, LaneEvents};
+use psoc::chip::clock::ClockRatio;
+use psoc::chip::coprocessor::{CoprocPrices, Soc};
+use psoc::chip::ledger::{Entry, Ledger};
 use psoc::hw::HwModel;
-use psoc::ledger::{Entry, Ledger};
 use serde_json::{Value, json};
 
 /// The shipped SA-1100 PCMOS model with fields overridden by `patch` (JSON merge, one level
@@ -65,7 +66,7 @@ impl LaneBank for PatternBank {
 
 fn soc_with_pattern(model: &HwModel) -> Soc {
     let lanes = model.mask_generator.lanes.unwrap() as usize;
-    let op = psoc::lanes::operating_point(model, None).unwrap();
+    let op = psoc::chip::factory::operating_point(model, None).unwrap();
     let prices = CoprocPrices::from_model(model, Some(&op)).unwrap();
     Soc::with_bank(model, Box::new(PatternBank { lanes, next_bit: 0 }), prices, op.p).unwrap()
 }
@@ -365,7 +366,7 @@ fn energies_are_priced_from_the_file() {
     let led = soc.ledger();
     let p = soc.coprocessor().unwrap().prices().clone();
     let pc = m.mask_generator.pcmos.as_ref().unwrap();
-    let vdd = psoc::pcmos::vdd_for_p(0.8, 0.4);
+    let vdd = psoc::physics::vdd_for_p(0.8, 0.4);
     let rel = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
     assert!(rel(p.switch_energy_j, pc.capacitance_f * vdd * vdd));
     let evals = led.get(Entry::SwitchEval).count;
@@ -517,7 +518,7 @@ fn same_seed_same_bits_and_ledger() {
 fn a_missing_energy_number_is_an_error() {
     let mut m = model_with(&[]);
     m.mask_generator.fifo_read_energy_j = None;
-    let op = psoc::lanes::operating_point(&m, None).unwrap();
+    let op = psoc::chip::factory::operating_point(&m, None).unwrap();
     let e = CoprocPrices::from_model(&m, Some(&op)).unwrap_err();
     assert!(e.message.contains("fifo_read_energy_j"), "{e}");
     let mut m = model_with(&[]);
@@ -525,7 +526,7 @@ fn a_missing_energy_number_is_an_error() {
     assert!(CoprocPrices::from_model(&m, Some(&op)).is_err());
     let mut m = model_with(&[]);
     m.mask_generator.pcmos.as_mut().unwrap().latch_energy_j = f64::NAN;
-    let op = psoc::lanes::operating_point(&model_with(&[]), None).unwrap();
+    let op = psoc::chip::factory::operating_point(&model_with(&[]), None).unwrap();
     let mut op2 = op.clone();
     op2.latch_energy_j = f64::NAN;
     assert!(CoprocPrices::from_model(&m, Some(&op2)).is_err());

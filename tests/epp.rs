@@ -1,8 +1,8 @@
 //! EPP: eq. 4 (measured) against eq. 5 (predicted), and the `psoc epp` command.
 
+use psoc::chip::ledger::Entry;
 use psoc::epp::{self, Workload};
 use psoc::hw::HwModel;
-use psoc::ledger::Entry;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 

@@ -2,10 +2,10 @@
 //! derived bound on random networks / inputs / masks, saturation counting, exact arithmetic,
 //! the per-forward cost and its ledger entries, and the `host run` workload.
 
+use psoc::chip::ledger::{Entry, Ledger};
 use psoc::host::run::{MaskMode, RunConfig, run};
 use psoc::host::{FixedMlp, HostScratch, QFormat, TanhUnit};
 use psoc::hw::{HwModel, Rounding};
-use psoc::ledger::{Entry, Ledger};
 use psoc::mask::{MaskBits, MaskSource, MaskVec};
 use psoc::nn::{Activation, Dropout, Init, LayerSpec, Masks, Mlp, MlpSpec, Tape};
 use rand::{Rng, SeedableRng};

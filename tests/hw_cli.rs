@@ -2,7 +2,7 @@
 //! --json` is well-formed with the derived keys and agrees with the closed forms, errors are
 //! printed once with exit code 2.
 
-use psoc::pcmos::{p_for_vdd, phi, phi_inv, thermal_sigma_v, vdd_for_p};
+use psoc::physics::{p_for_vdd, phi, phi_inv, thermal_sigma_v, vdd_for_p};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -3,7 +3,7 @@
 //! source, the lane banks and the coprocessor for fixed seeds.
 
 use psoc::cli::masks::{self, SourceArgs};
-use psoc::trace::read_trace;
+use psoc::mask::trace::read_trace;
 use std::path::{Path, PathBuf};
 
 /// One golden trace: file stem, --hw file (None for --ideal), --keep, --lanes.

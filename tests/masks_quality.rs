@@ -208,7 +208,7 @@ fn process_variation_is_caught_by_per_lane_bias() {
 fn wrong_supply_voltage_is_caught_by_the_binomial_test() {
     // The regulator delivers 2 % less than the Vdd that p = 0.8 needs: p ≈ 0.7926.
     let m = model_with(|pc| {
-        let vdd = psoc::pcmos::vdd_for_p(0.8, pc.sigma_v());
+        let vdd = psoc::physics::vdd_for_p(0.8, pc.sigma_v());
         pc.target_p = None;
         pc.vdd_v = Some(0.98 * vdd);
     });

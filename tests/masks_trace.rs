@@ -3,8 +3,8 @@
 //! them is an error unless wrapping; the CLI's exit codes.
 
 use psoc::cli::masks::{self, DumpFormat, SourceArgs};
+use psoc::mask::trace::{self, TraceHeader, read_trace, verify_trace};
 use psoc::mask::{Ideal, MaskSource, MaskVec, Replay};
-use psoc::trace::{self, TraceHeader, read_trace, verify_trace};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

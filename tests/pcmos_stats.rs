@@ -2,13 +2,13 @@
 //! seeds. Every statistical test states its seed, sample size and significance level α; the
 //! seeds are fixed, so each outcome is deterministic.
 
-use psoc::bernoulli::BernoulliWords;
-use psoc::generator::{LaneBank, LaneEvents};
+use psoc::chip::bank::{LaneBank, LaneEvents};
+use psoc::chip::factory::{build_bank, nominal_p_one, operating_point};
+use psoc::chip::pcmos::PcmosBank;
+use psoc::chip::switch::{OperatingPoint, lane_offsets_v, lane_p};
 use psoc::hw::{EvalMode, GenKind, HwModel, LfsrParams, NoiseModel, PcmosParams, SwitchFunction};
-use psoc::lanes::{build_bank, nominal_p_one, operating_point};
-use psoc::pcmos::{
-    OperatingPoint, PcmosBank, lane_offsets_v, lane_p, p_for_vdd, phi, phi_inv, thermal_sigma_v, vdd_for_p,
-};
+use psoc::physics::{p_for_vdd, phi, phi_inv, thermal_sigma_v, vdd_for_p};
+use psoc::rng::bernoulli::BernoulliWords;
 use statrs::distribution::{Binomial, ChiSquared, ContinuousCDF, DiscreteCDF};
 
 /// A fixed PCMOS architecture, independent of the shipped files: the embedded default with

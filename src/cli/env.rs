@@ -2,7 +2,6 @@
 //! checking the environments against Gymnasium (see `scripts/gym_reference.py`).
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::{Args as ClapArgs, Subcommand};
@@ -83,7 +82,7 @@ fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
     let mut text =
         serde_json::to_string(&doc).map_err(|e| Error::internal(format!("serialising the rollout: {e}")))?;
     text.push('\n');
-    write_atomic(&a.out, text.as_bytes())?;
+    crate::report::write_atomic(&a.out, text.as_bytes())?;
     eprintln!(
         "{}: {} steps of {} written",
         a.out.display(),
@@ -113,28 +112,5 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     serde_path_to_error::deserialize(de).map_err(|e| {
         let at = e.path().to_string();
         Error::bad_input(format!("`{at}`: {}", e.inner())).in_file(path)
-    })
-}
-
-/// Write `bytes` to `path` through a temporary file in the same folder and a rename, so a
-/// reader never sees a half-written file.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::bad_input(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let res = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    res.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        Error::io_write(path, e)
     })
 }

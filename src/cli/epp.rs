@@ -1,10 +1,10 @@
 //! `psoc epp`: EPP of each architecture against its software baseline (eq. 4 measured next
 //! to eq. 5 predicted), and with `--sweep-flux` the Γ-vs-flux curves (Figure 5's analogue).
 
+use crate::chip::ledger::Entry;
 use crate::epp::{self, EppResult, SweepPoint, Workload};
 use crate::error::{Error, Result};
 use crate::hw::{GenKind, HwModel};
-use crate::ledger::Entry;
 use crate::report::{self, GammaSeries, csv_line, csv_num, eng};
 use clap::Args as ClapArgs;
 use serde_json::json;
@@ -100,18 +100,19 @@ fn file_stem(name: &str) -> String {
     }
 }
 
-/// The keep p an architecture's resolved view is computed at (as [`crate::coprocessor::Soc::new`] runs it).
+/// The keep p an architecture's resolved view is computed at (as [`crate::chip::coprocessor::Soc::new`] runs it).
 fn resolved_keep(model: &HwModel, keep: Option<f64>) -> Result<Option<f64>> {
     Ok(match model.mask_generator.kind {
         GenKind::Pcmos => keep,
-        _ => Some(crate::coprocessor::resolve_keep_p(model, keep)?),
+        _ => Some(crate::chip::coprocessor::resolve_keep_p(model, keep)?),
     })
 }
 
 fn write_common(out: &Path, archs: &[Arch], a: &Args, settings: serde_json::Value) -> Result<()> {
     for arch in archs {
         let keep = resolved_keep(&arch.model, a.keep)?;
-        let resolved = crate::resolved::resolve(&arch.model, keep).map_err(|e| e.context(&arch.origin))?;
+        let resolved =
+            crate::chip::resolved::resolve(&arch.model, keep).map_err(|e| e.context(&arch.origin))?;
         let v = json!({
             "hw_file": arch.origin,
             "sha256": report::sha256_hex(arch.text.as_bytes()),
@@ -152,9 +153,9 @@ pub fn run(a: &Args) -> Result<()> {
         return run_sweep(a, &archs);
     }
     let w = Workload {
-        requests: a.requests.unwrap_or(epp::DEFAULT_REQUESTS),
-        bits_per_request: a.bits.unwrap_or(epp::DEFAULT_BITS),
-        host_cycles_per_request: a.host_cycles.unwrap_or(epp::DEFAULT_HOST_CYCLES),
+        requests: a.requests.unwrap_or(epp::synthetic::DEFAULT_REQUESTS),
+        bits_per_request: a.bits.unwrap_or(epp::synthetic::DEFAULT_BITS),
+        host_cycles_per_request: a.host_cycles.unwrap_or(epp::synthetic::DEFAULT_HOST_CYCLES),
     };
     w.validate()?;
     let mut results = Vec::new();
@@ -415,8 +416,8 @@ fn run_sweep(a: &Args, archs: &[Arch]) -> Result<()> {
         ));
     }
     let fluxes = epp::flux_grid(a.flux_min, a.flux_max, a.flux_per_decade)?;
-    let requests = a.requests.unwrap_or(epp::DEFAULT_REQUESTS);
-    let bits = a.bits.unwrap_or(epp::DEFAULT_BITS);
+    let requests = a.requests.unwrap_or(epp::synthetic::DEFAULT_REQUESTS);
+    let bits = a.bits.unwrap_or(epp::synthetic::DEFAULT_BITS);
     Workload {
         requests,
         bits_per_request: bits,

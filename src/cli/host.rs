@@ -2,11 +2,12 @@
 //! with ideal or hardware masks; prints cycles, time, energy by ledger entry, stall fraction
 //! and saturations.
 
+use crate::chip::ledger::ledger_table;
 use crate::error::{Error, Result};
 use crate::host::run::{MAX_FORWARDS, MaskMode, RunConfig, RunReport, run as run_host};
 use crate::hw::HwModel;
 use crate::nn::parse_positions;
-use crate::report::{eng, ledger_table, render_table};
+use crate::report::{eng, render_table};
 use clap::{Args as ClapArgs, Subcommand, ValueEnum};
 use std::path::PathBuf;
 

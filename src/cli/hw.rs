@@ -70,13 +70,13 @@ fn validate(files: &[PathBuf]) -> Result<()> {
 
 fn show(file: Option<&std::path::Path>, keep: Option<f64>, json: bool) -> Result<()> {
     let (model, _text, origin) = HwModel::load_or_default(file)?;
-    let resolved = crate::resolved::resolve(&model, keep).map_err(|e| e.context(origin.as_str()))?;
+    let resolved = crate::chip::resolved::resolve(&model, keep).map_err(|e| e.context(origin.as_str()))?;
     if json {
         let s = serde_json::to_string_pretty(&resolved)
             .map_err(|e| Error::internal(format!("serialising the resolved model: {e}")))?;
         println!("{s}");
     } else {
-        print!("{}", crate::resolved::render_text(&resolved));
+        print!("{}", crate::chip::resolved::render_text(&resolved));
     }
     Ok(())
 }

@@ -3,9 +3,9 @@
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::hw::HwModel;
+use crate::mask::trace::{self, TraceHeader, TraceReader, TraceWriter};
 use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
 use crate::quality;
-use crate::trace::{self, TraceHeader, TraceReader, TraceWriter};
 use clap::{Args as ClapArgs, Subcommand, ValueEnum};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -51,7 +51,7 @@ pub struct SourceArgs {
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
     /// Quantization of p for --ideal, bits, range [1, 32]. Default 16.
-    #[arg(long, value_name = "K", default_value_t = crate::bernoulli::DEFAULT_PRECISION_BITS)]
+    #[arg(long, value_name = "K", default_value_t = crate::rng::bernoulli::DEFAULT_PRECISION_BITS)]
     pub precision_bits: u32,
 }
 
@@ -66,7 +66,7 @@ impl Default for SourceArgs {
             keep: None,
             lanes: None,
             seed: 1,
-            precision_bits: crate::bernoulli::DEFAULT_PRECISION_BITS,
+            precision_bits: crate::rng::bernoulli::DEFAULT_PRECISION_BITS,
         }
     }
 }

@@ -1,10 +1,10 @@
 //! `psoc simulate`: run the coprocessor against a synthetic host demand and print the ledger.
 
-use crate::coprocessor::Soc;
+use crate::chip::coprocessor::Soc;
+use crate::chip::vcd::{MAX_TRACE_CYCLES, VcdRecorder};
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
 use crate::report;
-use crate::vcd::{MAX_TRACE_CYCLES, VcdRecorder};
 use clap::Args as ClapArgs;
 use serde_json::json;
 use std::path::PathBuf;
@@ -146,7 +146,7 @@ pub fn run(a: &Args) -> Result<()> {
             soc.keep_p(),
             a.seed
         );
-        print!("{}", report::ledger_table(led));
+        print!("{}", crate::chip::ledger::ledger_table(led));
         println!();
         let rows = vec![
             vec!["bits_consumed".into(), st.bits_consumed.to_string()],

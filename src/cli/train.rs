@@ -286,8 +286,7 @@ pub fn run(a: &Args) -> Result<()> {
             .collect();
         subs.sort();
         if dir.join("config.json").exists() || subs.is_empty() {
-            let mut rep = Reporter::auto("");
-            rep.tty &= !a.plain;
+            let rep = Reporter::auto("", a.plain);
             let s = train::resume(dir, &rep)?;
             println!(
                 "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
@@ -303,7 +302,7 @@ pub fn run(a: &Args) -> Result<()> {
             .map(|p| (TrainConfig::default(), p, true))
             .collect();
         let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-        return report(train::run_many(runs, a.jobs), &dirs);
+        return report(train::run_many(runs, a.jobs, a.plain), &dirs);
     }
     let out = a.out.clone().expect("clap requires --out");
     let text = match &a.config {
@@ -332,8 +331,7 @@ pub fn run(a: &Args) -> Result<()> {
     }
     if runs.len() == 1 {
         let (cfg, dir, _) = runs.pop().unwrap();
-        let mut rep = Reporter::auto("");
-        rep.tty &= !a.plain;
+        let rep = Reporter::auto("", a.plain);
         let s = train::start(&cfg, &dir, &rep)?;
         println!(
             "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
@@ -345,7 +343,7 @@ pub fn run(a: &Args) -> Result<()> {
         return Ok(());
     }
     let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-    report(train::run_many(runs, a.jobs), &dirs)
+    report(train::run_many(runs, a.jobs, a.plain), &dirs)
 }
 
 fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<()> {
@@ -411,7 +409,7 @@ fn compare(a: &Args) -> Result<()> {
     if let Some(p) = &a.svg {
         let c = curves::curves(&groups, &a.column)?;
         let svg = curves::svg(&c, &format!("{} (mean ± std over seeds)", a.column), &a.column)?;
-        crate::train::checkpoint::write_atomic(p, svg.as_bytes())?;
+        crate::report::write_atomic(p, svg.as_bytes())?;
     }
     Ok(())
 }

@@ -9,7 +9,7 @@ use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::sim::Sim;
-use super::{EpisodeClock, SimWarning, check_action, check_state, uniform};
+use super::task::{EpisodeClock, SimWarning, check_action, check_state, uniform};
 use crate::error::{Error, Result};
 
 /// The law of the velocity part of the reset noise (the position part is always uniform).

@@ -13,7 +13,7 @@ use std::path::PathBuf;
 
 use super::core::{Advance, ModelNeeds, MujocoCore, VelocityNoise, env_accessors_from_core};
 use super::sim::Sim;
-use super::{Env, Info, Step, check_finite};
+use super::task::{Env, Info, Step, check_finite};
 use crate::error::{Error, Result};
 
 /// `half_cheetah.xml` of gymnasium 1.4.0, verified by the set-up step's checksum.
@@ -53,7 +53,7 @@ impl Default for HalfCheetahParams {
             ctrl_cost_weight: 0.1,
             reset_noise_scale: 0.1,
             exclude_current_positions_from_observation: true,
-            max_episode_steps: super::DEFAULT_MAX_EPISODE_STEPS,
+            max_episode_steps: super::task::DEFAULT_MAX_EPISODE_STEPS,
         }
     }
 }

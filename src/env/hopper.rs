@@ -17,7 +17,7 @@ use std::path::PathBuf;
 
 use super::core::{Advance, ModelNeeds, MujocoCore, VelocityNoise, env_accessors_from_core};
 use super::sim::Sim;
-use super::{Env, Info, Step, check_finite, check_range};
+use super::task::{Env, Info, Step, check_finite, check_range};
 use crate::error::{Error, Result};
 
 /// `hopper.xml` of gymnasium 1.4.0, verified by the set-up step's checksum.
@@ -71,7 +71,7 @@ impl Default for HopperParams {
             healthy_angle_range: (-0.2, 0.2),
             reset_noise_scale: 5e-3,
             exclude_current_positions_from_observation: true,
-            max_episode_steps: super::DEFAULT_MAX_EPISODE_STEPS,
+            max_episode_steps: super::task::DEFAULT_MAX_EPISODE_STEPS,
         }
     }
 }

@@ -9,7 +9,7 @@
 //! terminate and are truncated after 200 steps. As in Gymnasium, except that the reset
 //! noise comes from our seeded xoshiro256++ stream.
 
-use super::{Env, EpisodeClock, Info, Step, check_action, check_state, uniform};
+use super::task::{Env, EpisodeClock, Info, Step, check_action, check_state, uniform};
 use crate::error::Result;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;

@@ -11,7 +11,7 @@
 //! one that drives the mass to the origin and holds it there about −12. Observations are
 //! `[q, v]` (4 values).
 
-use super::{Env, EpisodeClock, Info, Step, check_action, check_state, uniform};
+use super::task::{Env, EpisodeClock, Info, Step, check_action, check_state, uniform};
 use crate::error::{Error, Result};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;

@@ -20,7 +20,7 @@ use std::sync::{Arc, Mutex, Once};
 use mujoco_rs::mujoco_c::mjtWarning;
 use mujoco_rs::prelude::{MjData, MjLogMessage, MjModel, MjtLogLevel, set_log_handler};
 
-use super::SimWarning;
+use super::task::SimWarning;
 use crate::error::{Error, Result};
 
 /// Names of MuJoCo's warning counters, indexed like `mjData.warning`.

@@ -12,9 +12,9 @@
 //! holds both sides.
 
 use super::{FixedMlp, ForwardCost, HostScratch, Saturations};
+use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
-use crate::ledger::Ledger;
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, StreamId};
 use crate::nn::{Dropout, Mlp, MlpSpec, init::unit_f64, position_name};
 use rand::SeedableRng;

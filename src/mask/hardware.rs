@@ -1,5 +1,5 @@
 //! The hardware mask source: bits from the cycle-level coprocessor of an architecture
-//! ([`crate::coprocessor::Soc`], the "host asks for n bits" interface), whose ledger records
+//! ([`crate::chip::coprocessor::Soc`], the "host asks for n bits" interface), whose ledger records
 //! what every mask cost — switch evaluations, latch, noise source, FIFO, bus, leakage, and
 //! the host's stall and bus-wait cycles.
 //!
@@ -9,11 +9,11 @@
 //! architecture cannot produce (p ≤ ½ or p ≥ 1 for a switch, a Vdd above `vdd_max_v`) is a
 //! bad-input error from the constructor.
 
-use super::{MaskBits, MaskSource};
-use crate::coprocessor::Soc;
+use super::source::{MaskBits, MaskSource};
+use crate::chip::coprocessor::Soc;
+use crate::chip::ledger::Ledger;
 use crate::error::Result;
 use crate::hw::{GenKind, HwModel};
-use crate::ledger::Ledger;
 use bitvec::domain::Domain;
 
 /// Mask bits from an architecture's coprocessor (see the module docs).
@@ -111,8 +111,9 @@ impl MaskSource for Hardware {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ledger::Entry;
-    use crate::mask::{Ideal, MaskVec};
+    use crate::chip::ledger::Entry;
+    use crate::mask::ideal::Ideal;
+    use crate::mask::source::MaskVec;
 
     /// The host's compute cycles reach the coprocessor through the trait: after a long
     /// stretch of host work the FIFO is full, so the next mask costs no stall, whereas asking

@@ -1,6 +1,6 @@
 //! The ideal mask source: independent Bernoulli(p) bits from xoshiro256++.
 //!
-//! Bits come from [`crate::bernoulli::BernoulliWords`] (bit-sliced: one uniform word per bit
+//! Bits come from [`crate::rng::bernoulli::BernoulliWords`] (bit-sliced: one uniform word per bit
 //! of the quantized p per 64 mask bits, eight lock-step generators). p is quantized to
 //! `precision_bits` bits (default 16, up to 32): every bit is 1 with probability exactly
 //! p_q = round(p·2^k)/2^k, which [`MaskSource::keep_p`] reports. p = 1 is the constant
@@ -21,9 +21,11 @@
 //! output is a single bitstream: `fill(a); fill(b)` gives the same bits as one `fill` of
 //! `a.len() + b.len()` bits, so the split into masks and batches never changes the bits.
 
-use super::{MaskBits, MaskSource};
-use crate::bernoulli::{BernoulliWords, DEFAULT_PRECISION_BITS, MAX_PRECISION_BITS, Xoshiro256PlusPlusX8};
+use super::source::{MaskBits, MaskSource};
 use crate::error::{Error, Result};
+use crate::rng::bernoulli::{
+    BernoulliWords, DEFAULT_PRECISION_BITS, MAX_PRECISION_BITS, Xoshiro256PlusPlusX8,
+};
 use bitvec::domain::Domain;
 use bitvec::prelude::*;
 use rand::SeedableRng;
@@ -216,7 +218,7 @@ impl MaskSource for Ideal {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mask::MaskVec;
+    use crate::mask::source::MaskVec;
 
     fn bits_of(src: &mut Ideal, n: usize) -> MaskVec {
         let mut v = MaskVec::repeat(false, n);

@@ -6,9 +6,9 @@
 //! through a small buffer. Running out of bits is an error naming the trace and the count,
 //! unless the source was opened with `wrap`, which starts the trace over.
 
-use super::{MaskBits, MaskSource};
+use super::source::{MaskBits, MaskSource};
 use crate::error::{Error, Result};
-use crate::trace::{TraceHeader, TraceReader, verify_trace};
+use crate::mask::trace::{TraceHeader, TraceReader, verify_trace};
 use bitvec::prelude::*;
 use std::path::{Path, PathBuf};
 

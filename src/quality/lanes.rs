@@ -2,8 +2,8 @@
 //! correlation (common-mode noise couples lanes) and per-lane bias (process variation gives
 //! each lane its own p_i).
 
-use super::TestResult;
 use super::stats::chi2_sf;
+use super::verdict::TestResult;
 use serde_json::json;
 
 /// Above this many lanes the cross-lane test uses neighbouring pairs (i, i+1) only, to keep
@@ -73,7 +73,7 @@ fn split_pext(words: &[u64], n_words: usize, per: usize, masks: &[u64], out: &mu
 
 /// Ones per lane.
 pub fn lane_ones(lanes: &[Vec<u64>]) -> Vec<u64> {
-    lanes.iter().map(|l| super::popcount(l)).collect()
+    lanes.iter().map(|l| super::bits::popcount(l)).collect()
 }
 
 /// Homogeneity of the lanes' keep rates: χ² = Σ_i (k_i − n·p̂)² / (n·p̂·(1−p̂)) with L − 1
@@ -144,7 +144,7 @@ pub fn cross_lane(lanes: &[Vec<u64>], cycles: u64, alpha: f64) -> TestResult {
         if vi <= 0.0 || vj <= 0.0 {
             continue;
         }
-        let n11 = super::and_popcount(&lanes[i], &lanes[j]);
+        let n11 = super::bits::and_popcount(&lanes[i], &lanes[j]);
         let r = (n11 as f64 / n - rate[i] * rate[j]) / (vi * vj).sqrt();
         t += n * r * r;
         sum_r += r;

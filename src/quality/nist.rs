@@ -9,12 +9,13 @@
 //! longest-run category probabilities are computed exactly (by dynamic programming) instead
 //! of the 4-decimal table, and ψ² is computed in exact integer arithmetic.
 
+use super::bits::Bits;
 use super::stats::chi2_sf;
-use super::{Bits, TestResult};
+use super::verdict::TestResult;
 use statrs::function::erf::erfc;
 
 fn ones_in(s: Bits<'_>) -> u64 {
-    super::popcount(&s.words[..s.len.div_ceil(64) as usize])
+    super::bits::popcount(&s.words[..s.len.div_ceil(64) as usize])
 }
 
 /// 2.1 Frequency (monobit).
@@ -51,7 +52,7 @@ pub fn block_frequency(s: Bits<'_>, alpha: f64) -> TestResult {
     let wpb = (m / 64) as usize;
     let mut chi2 = 0.0;
     for b in 0..blocks as usize {
-        let ones = super::popcount(&s.words[b * wpb..(b + 1) * wpb]);
+        let ones = super::bits::popcount(&s.words[b * wpb..(b + 1) * wpb]);
         let pi = ones as f64 / m as f64;
         chi2 += (pi - 0.5) * (pi - 0.5);
     }
@@ -92,7 +93,7 @@ pub fn runs(s: Bits<'_>, alpha: f64) -> TestResult {
         );
     }
     let nw = n.div_ceil(64) as usize;
-    let transitions = super::with_bit_instructions!(u64, {
+    let transitions = super::bits::with_bit_instructions!(u64, {
         let mut transitions = 0u64;
         for i in 0..nw {
             let w = s.words[i];
@@ -186,7 +187,7 @@ pub fn longest_run_of_ones(s: Bits<'_>, alpha: f64) -> TestResult {
     };
     let cats = (hi - lo + 1) as usize;
     let blocks = n / m;
-    let counts = super::with_bit_instructions!(Vec<u64>, {
+    let counts = super::bits::with_bit_instructions!(Vec<u64>, {
         let mut counts = vec![0u64; cats];
         for b in 0..blocks {
             let v = longest_run(s.words, b * m, m).clamp(lo, hi);

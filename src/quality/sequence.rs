@@ -7,8 +7,9 @@
 //! temporal correlation shows at lag 1 of its own sequence rather than at lag L of the
 //! interleaved stream. Every count is gathered word-parallel (popcounts and shifts).
 
+use super::bits::Bits;
 use super::stats::{binom_two_sided, chi2_gof, chi2_sf, clopper_pearson};
-use super::{Bits, TestResult};
+use super::verdict::TestResult;
 use serde_json::json;
 
 /// Largest autocorrelation lag tested.
@@ -67,7 +68,7 @@ impl SeqCounts {
     /// Add one sequence's counts (`s`'s bits past `s.len` must be zero).
     pub fn add(&mut self, s: Bits<'_>) {
         #[cfg(target_arch = "x86_64")]
-        if super::has_bit_instructions() {
+        if super::bits::has_bit_instructions() {
             // SAFETY: the CPU has just been checked to support the enabled features.
             unsafe { self.add_bitops(s) };
             return;

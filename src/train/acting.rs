@@ -4,7 +4,7 @@
 //! everything it costs accounted in a ledger.
 //!
 //! Accounting. `fixed` + `hw:` masks: the host and the coprocessor share one time base (the
-//! hardware source's [`crate::coprocessor::Soc`]): each forward pass takes its mask bits
+//! hardware source's [`crate::chip::coprocessor::Soc`]): each forward pass takes its mask bits
 //! (stalling on an empty FIFO) and then hands its cycles to the source
 //! ([`MaskSource::host_compute`]), whose coprocessor refills meanwhile; MACs and memory reads
 //! are posted beside. `fixed` + ideal or trace masks: only the host's forward cost (the bits
@@ -12,10 +12,10 @@
 //! (energy and time are reported as 0).
 
 use super::config::{HostKind, MaskSpec, TrainConfig};
+use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
 use crate::host::{FixedMlp, HostScratch, Saturations};
 use crate::hw::{HostParams, HwModel};
-use crate::ledger::Ledger;
 use crate::mask::{MaskBits, MaskSource, MaskVec};
 use crate::nn::{Masks, Mlp, Tape};
 

@@ -5,9 +5,9 @@
 //! merge works on JSON values and the result is deserialised once, so an unknown key or a
 //! wrong type names its JSON path (`ddpg.batch_size`) and the file it came from.
 
-use crate::ddpg::DdpgParams;
 use crate::error::{Error, Result};
-use crate::trpo::TrpoParams;
+use crate::rl::ddpg::DdpgParams;
+use crate::rl::trpo::TrpoParams;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::PathBuf;

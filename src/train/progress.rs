@@ -1,8 +1,8 @@
 //! `progress.csv`: rllab's column names plus ours, one row per epoch, rewritten atomically
 //! after every epoch (the file is small), so a kill never leaves a half-written row.
 
-use super::checkpoint::write_atomic;
 use crate::error::{Error, Result};
+use crate::report::write_atomic;
 use std::path::{Path, PathBuf};
 
 /// Columns whose values depend on the wall clock (excluded from reproducibility checks).
@@ -13,7 +13,7 @@ pub const WALL_CLOCK_COLUMNS: [&str; 1] = ["WallSeconds"];
 pub struct Progress {
     path: PathBuf,
     header: Vec<String>,
-    rows: Vec<String>,
+    rows: Vec<Vec<f64>>,
 }
 
 impl Progress {
@@ -27,29 +27,18 @@ impl Progress {
     }
 
     /// Reopen a table for a resumed run, keeping its first `keep_rows` rows (those the
-    /// checkpoint covers; later ones are recomputed).
+    /// checkpoint covers; later ones are recomputed). Its header must be this run's columns.
     pub fn reopen(path: &Path, header: &[&str], keep_rows: usize) -> Result<Progress> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;
-        let mut lines = text.lines();
-        let want = header.join(",");
-        match lines.next() {
-            Some(h) if h == want => {}
-            other => {
-                return Err(Error::bad_input(format!(
-                    "{}: header `{}` does not match this run's columns `{want}`",
-                    path.display(),
-                    other.unwrap_or("")
-                )));
-            }
-        }
-        let rows: Vec<String> = lines.take(keep_rows).map(|s| s.to_string()).collect();
-        if rows.len() != keep_rows {
+        let (found, mut rows) = read(path)?;
+        check_header(path, &found, header)?;
+        if rows.len() < keep_rows {
             return Err(Error::bad_input(format!(
                 "{}: holds {} rows but the checkpoint covers {keep_rows} epochs",
                 path.display(),
                 rows.len()
             )));
         }
+        rows.truncate(keep_rows);
         Ok(Progress {
             path: path.to_path_buf(),
             header: header.iter().map(|s| s.to_string()).collect(),
@@ -60,20 +49,20 @@ impl Progress {
     /// Append a row (values in header order) and rewrite the file.
     pub fn push(&mut self, values: &[f64]) -> Result<()> {
         debug_assert_eq!(values.len(), self.header.len());
-        let row: Vec<String> = values.iter().map(|v| fmt_value(*v)).collect();
-        self.rows.push(row.join(","));
+        self.rows.push(values.to_vec());
         self.write()
     }
 
     /// Write the file.
     pub fn write(&self) -> Result<()> {
-        let mut s = self.header.join(",");
-        s.push('\n');
+        let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+        let io = |e: csv::Error| Error::internal(format!("{}: {e}", self.path.display()));
+        w.write_record(&self.header).map_err(io)?;
         for r in &self.rows {
-            s.push_str(r);
-            s.push('\n');
+            w.write_record(r.iter().map(|v| fmt_value(*v))).map_err(io)?;
         }
-        write_atomic(&self.path, s.as_bytes())
+        let bytes = w.into_inner().map_err(|e| Error::internal(format!("{}: {e}", self.path.display())))?;
+        write_atomic(&self.path, &bytes)
     }
 
     /// The value in column `name` of the last row (NaN if none).
@@ -81,11 +70,7 @@ impl Progress {
         let Some(i) = self.header.iter().position(|h| h == name) else {
             return f64::NAN;
         };
-        self.rows
-            .last()
-            .and_then(|r| r.split(',').nth(i))
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
+        self.rows.last().map_or(f64::NAN, |r| r[i])
     }
 
     /// Rows written.
@@ -105,30 +90,53 @@ pub fn fmt_value(v: f64) -> String {
     if v.is_nan() { "nan".into() } else { format!("{v}") }
 }
 
-/// Parse a progress.csv into its header and rows of numbers.
+/// An error unless `found` is exactly `want`, naming the file and the first column that differs.
+pub fn check_header(path: &Path, found: &[String], want: &[&str]) -> Result<()> {
+    for i in 0..found.len().max(want.len()) {
+        let (f, w) = (found.get(i).map(String::as_str), want.get(i).copied());
+        if f != w {
+            return Err(Error::bad_input(format!(
+                "{}: column {} of the header is `{}`, but this run's column {} is `{}`",
+                path.display(),
+                i + 1,
+                f.unwrap_or("(missing)"),
+                i + 1,
+                w.unwrap_or("(none)")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Parse a progress.csv into its header and rows of numbers. Every row must have one value per
+/// column and every value must be a number (`nan` allowed).
 pub fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(|s| s.to_string())
-        .collect();
+    let file = std::fs::File::open(path).map_err(|e| Error::io_read(path, e))?;
+    let mut r = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(file);
+    let bad = |e: csv::Error| Error::bad_input(format!("{}: {e}", path.display()));
+    let header: Vec<String> = r.headers().map_err(bad)?.iter().map(String::from).collect();
     let mut rows = Vec::new();
-    for (i, l) in lines.enumerate() {
-        let r: std::result::Result<Vec<f64>, _> = l.split(',').map(|x| x.parse::<f64>()).collect();
-        let r = r.map_err(|e| Error::bad_input(format!("{}: row {}: {e}", path.display(), i + 1)))?;
-        if r.len() != header.len() {
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(bad)?;
+        if rec.len() != header.len() {
             return Err(Error::bad_input(format!(
                 "{}: row {} has {} values; header has {}",
                 path.display(),
                 i + 1,
-                r.len(),
+                rec.len(),
                 header.len()
             )));
         }
-        rows.push(r);
+        let row = rec
+            .iter()
+            .enumerate()
+            .map(|(j, x)| {
+                x.parse::<f64>().map_err(|e| {
+                    Error::bad_input(format!("{}: row {}, column `{}`: `{x}`: {e}", path.display(), i + 1, header[j]))
+                })
+            })
+            .collect::<Result<Vec<f64>>>()?;
+        rows.push(row);
     }
     Ok((header, rows))
 }

@@ -15,9 +15,9 @@
 use crate::error::{Error, Result};
 use crate::mask::MaskSource;
 use crate::nn::{Adam, Dropout, Masks, Mlp, MlpSpec, Tape, clip_grad_norm};
-use crate::ou::OuParams;
-use crate::replay::Batch;
-use crate::train::checkpoint::{Reader, Writer};
+use crate::rl::checkpoint::{Reader, Writer};
+use crate::rl::ou::OuParams;
+use crate::rl::replay::Batch;
 
 /// DDPG's hyper-parameters; defaults are rllab's (DESIGN §7).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -419,7 +419,7 @@ pub fn check_all_finite(what: &str, v: &[f64]) -> Result<()> {
 mod tests {
     use super::*;
     use crate::mask::Ideal;
-    use crate::replay::ReplayPool;
+    use crate::rl::replay::ReplayPool;
     use rand::SeedableRng;
     use rand_xoshiro::Xoshiro256PlusPlus;
 

@@ -1,6 +1,6 @@
 //! VCD waveforms (IEEE 1364 value change dump) of a coprocessor run, for GTKWave.
 //!
-//! A [`VcdRecorder`] is handed to [`crate::coprocessor::Soc::start_trace`]; the coprocessor
+//! A [`VcdRecorder`] is handed to [`crate::chip::coprocessor::Soc::start_trace`]; the coprocessor
 //! then runs cycle by cycle and reports each cycle, each host stall and each bus transfer.
 //! [`VcdRecorder::to_vcd`] writes the dump with `$timescale 1ps`.
 //!
@@ -17,7 +17,7 @@
 //! `den` ticks. Ticks are converted to picoseconds by rounding, which keeps the order of
 //! events (events at one picosecond are merged and only their net change is written).
 
-use crate::coprocessor::ClockRatio;
+use crate::chip::clock::ClockRatio;
 use std::fmt::Write as _;
 
 /// Largest number of coprocessor cycles a recorder keeps (memory bound of a trace).

@@ -7,8 +7,7 @@
 //! and the CRC before parsing, so a truncated or corrupt file is a clear error, never a panic.
 
 use crate::error::{Error, Result};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"PSOCCKPT";
 /// Format version of checkpoint files.
@@ -70,31 +69,8 @@ impl Writer {
         out.extend_from_slice(&(self.buf.len() as u64).to_le_bytes());
         out.extend_from_slice(&self.buf);
         out.extend_from_slice(&crc32fast::hash(&self.buf).to_le_bytes());
-        write_atomic(path, &out)
+        crate::report::write_atomic(path, &out)
     }
-}
-
-/// Write `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let res = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    res.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io_write(path, e)
-    })
 }
 
 /// Reads a checkpoint payload.

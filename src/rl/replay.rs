@@ -122,7 +122,7 @@ impl ReplayPool {
     }
 
     /// Write the pool to a checkpoint.
-    pub fn save(&self, w: &mut crate::train::checkpoint::Writer) {
+    pub fn save(&self, w: &mut crate::rl::checkpoint::Writer) {
         for v in [self.obs_dim, self.act_dim, self.capacity, self.head, self.len] {
             w.u64(v as u64);
         }
@@ -134,7 +134,7 @@ impl ReplayPool {
     }
 
     /// Read a pool written by [`ReplayPool::save`]; its shape must match this pool's.
-    pub fn load(&mut self, r: &mut crate::train::checkpoint::Reader) -> Result<()> {
+    pub fn load(&mut self, r: &mut crate::rl::checkpoint::Reader) -> Result<()> {
         let od = r.u64()? as usize;
         let ad = r.u64()? as usize;
         let cap = r.u64()? as usize;

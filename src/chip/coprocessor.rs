@@ -46,13 +46,14 @@
 //! values come from [`BernoulliWords`]. Fractional cycles per bit are charged so that the
 //! first b bits have cost ⌈b·cycles_per_bit⌉ cycles in all (no drift, integer time).
 
-use crate::bernoulli::{BernoulliWords, DEFAULT_PRECISION_BITS};
+use super::clock::{ClockRatio, gcd};
+use crate::chip::bank::LaneBank;
+use crate::chip::ledger::{Entry, Ledger};
+use crate::chip::switch::OperatingPoint;
+use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
-use crate::generator::LaneBank;
 use crate::hw::{Activity, GenKind, HwModel};
-use crate::ledger::{Entry, Ledger};
-use crate::pcmos::OperatingPoint;
-use crate::vcd::VcdRecorder;
+use crate::rng::bernoulli::{BernoulliWords, DEFAULT_PRECISION_BITS};
 use serde::Serialize;
 
 /// Keep probability used when neither the command line nor the hardware file fixes one
@@ -121,118 +122,6 @@ fn copy_bits(src: &[u64], smask: usize, sp: u64, dst: &mut [u64], dmask: usize, 
         done += len as u64;
     }
 }
-
-fn gcd(mut a: u128, mut b: u128) -> u128 {
-    while b != 0 {
-        (a, b) = (b, a % b);
-    }
-    a
-}
-
-/// An `f64` as m·2^e with m odd (x finite, > 0).
-fn dyadic(x: f64) -> (u64, i32) {
-    let bits = x.to_bits();
-    let exp = ((bits >> 52) & 0x7ff) as i32;
-    let frac = bits & ((1u64 << 52) - 1);
-    let (m, e) = if exp == 0 {
-        (frac, -1074)
-    } else {
-        (frac | (1u64 << 52), exp - 1075)
-    };
-    let tz = m.trailing_zeros();
-    (m >> tz, e + tz as i32)
-}
-
-/// The ratio f_c / f_h of the coprocessor and host clocks as a fraction num/den.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct ClockRatio {
-    /// Numerator (coprocessor cycles per `den` host cycles).
-    pub num: u64,
-    /// Denominator.
-    pub den: u64,
-    /// True when num/den equals f_c/f_h exactly (always, unless the two clocks' binary
-    /// expansions are too far apart for 64-bit terms; then the best approximation with terms
-    /// below 2^32 is used — relative error below 1e-18 for realistic clocks).
-    pub exact: bool,
-}
-
-impl ClockRatio {
-    /// The ratio of `coproc_hz` to `host_hz` (both finite and > 0).
-    pub fn new(coproc_hz: f64, host_hz: f64) -> Result<ClockRatio> {
-        for (name, v) in [("mask_generator.clock_hz", coproc_hz), ("host.clock_hz", host_hz)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::out_of_range(name, v, "(0, 1e11] Hz"));
-            }
-        }
-        let (mc, ec) = dyadic(coproc_hz);
-        let (mh, eh) = dyadic(host_hz);
-        let d = ec - eh;
-        let (num, den) = if (0..=70).contains(&d) {
-            ((mc as u128) << d, mh as u128)
-        } else if (-70..0).contains(&d) {
-            (mc as u128, (mh as u128) << (-d))
-        } else {
-            (u128::MAX, u128::MAX)
-        };
-        if num != u128::MAX {
-            let g = gcd(num, den);
-            let (n, dd) = (num / g, den / g);
-            if n <= u64::MAX as u128 && dd <= u64::MAX as u128 {
-                return Ok(ClockRatio {
-                    num: n as u64,
-                    den: dd as u64,
-                    exact: true,
-                });
-            }
-        }
-        // Continued-fraction convergents of f_c/f_h with terms below 2^32.
-        let x = coproc_hz / host_hz;
-        let (mut p0, mut q0, mut p1, mut q1) = (0u128, 1u128, 1u128, 0u128);
-        let mut r = x;
-        for _ in 0..64 {
-            let a = r.floor();
-            let ai = a as u128;
-            let p2 = ai * p1 + p0;
-            let q2 = ai * q1 + q0;
-            if p2 > u32::MAX as u128 || q2 > u32::MAX as u128 {
-                break;
-            }
-            (p0, q0, p1, q1) = (p1, q1, p2, q2);
-            let f = r - a;
-            if f < 1e-300 {
-                break;
-            }
-            r = 1.0 / f;
-        }
-        if p1 == 0 || q1 == 0 {
-            return Err(Error::bad_input(format!(
-                "clock ratio mask_generator.clock_hz / host.clock_hz = {x:e} cannot be represented; valid: between 2^-32 and 2^32"
-            )));
-        }
-        Ok(ClockRatio {
-            num: p1 as u64,
-            den: q1 as u64,
-            exact: false,
-        })
-    }
-
-    /// Coprocessor cycles completed by host cycle `n`: ⌊n·num/den⌋ (saturating).
-    #[inline]
-    pub fn coproc_cycles_by(&self, host_cycles: u64) -> u64 {
-        let v = host_cycles as u128 * self.num as u128 / self.den as u128;
-        v.min(u64::MAX as u128) as u64
-    }
-
-    /// The first host cycle by which coprocessor cycle `c` has completed: ⌈c·den/num⌉.
-    #[inline]
-    pub fn host_cycle_of(&self, coproc_cycle: u64) -> u64 {
-        let n = coproc_cycle as u128 * self.den as u128;
-        let v = n.div_ceil(self.num as u128);
-        v.min(u64::MAX as u128) as u64
-    }
-}
-
-// ---------------------------------------------------------------------------------------
 
 /// What kind of lanes the prices are for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -365,7 +254,7 @@ pub fn resolve_keep_p(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
     if let (GenKind::Pcmos, Some(pc)) = (model.mask_generator.kind, &model.mask_generator.pcmos) {
         return Ok(match (pc.target_p, pc.vdd_v) {
             (Some(p), _) => p,
-            (None, Some(v)) => crate::pcmos::p_for_vdd(v, pc.sigma_v()),
+            (None, Some(v)) => crate::physics::p_for_vdd(v, pc.sigma_v()),
             (None, None) => {
                 return Err(Error::bad_input(
                     "fields `mask_generator.pcmos.vdd_v` / `target_p`: one of them is required",
@@ -875,7 +764,7 @@ impl std::fmt::Debug for Soc {
 
 impl Soc {
     /// `model` as it is: the coprocessor of kinds `lfsr` / `pcmos` (banks from
-    /// [`crate::lanes::build_bank`]), or the software RNG for kind `software`. `keep_p`
+    /// [`crate::chip::factory::build_bank`]), or the software RNG for kind `software`. `keep_p`
     /// overrides the keep probability ([`resolve_keep_p`]); `seed` seeds the bits.
     pub fn new(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Soc> {
         let p = resolve_keep_p(model, keep_p)?;
@@ -883,14 +772,14 @@ impl Soc {
             GenKind::Software => Soc::software(model, p, seed),
             GenKind::Lfsr => {
                 // An LFSR has no p of its own: run it at the resolved keep p.
-                let bank = crate::lanes::build_bank(model, Some(p), seed)?;
+                let bank = crate::chip::factory::build_bank(model, Some(p), seed)?;
                 Soc::with_bank(model, bank, CoprocPrices::from_model(model, None)?, p)
             }
             GenKind::Pcmos => {
                 // The file's own operating point unless a keep p is asked (so that a file
                 // giving vdd_v keeps its exact supply).
-                let op = crate::lanes::operating_point(model, keep_p)?;
-                let bank = crate::lanes::build_bank(model, keep_p, seed)?;
+                let op = crate::chip::factory::operating_point(model, keep_p)?;
+                let bank = crate::chip::factory::build_bank(model, keep_p, seed)?;
                 let prices = CoprocPrices::from_model(model, Some(&op))?;
                 Soc::with_bank(model, bank, prices, op.p_one())
             }

@@ -1,25 +1,13 @@
-//! The energy-performance product (EPP) of an architecture against its software baseline
-//! (DESIGN §5, `docs/epp.md`).
-//!
-//! The workload is synthetic: R requests, each H deterministic host cycles followed by a
-//! request for B mask bits. It runs twice per architecture j: on the baseline β (the same
-//! host alone, making its bits in software) and on j (the host plus j's coprocessor). From
-//! the two ledgers:
-//!
-//! Γ_j = (E_β·T_β) / (E_j·T_j)                                            (eq. 4, measured)
-//!
-//! and, with flux F = B/H, E_flux,β = cycles_per_bit × software_rng.energy_per_cycle_j,
-//! T_flux,β = cycles_per_bit / f_host, E_cycle,host = host.energy_per_cycle_j and
-//! T_cycle,host = 1 / f_host:
-//!
-//! Γ_j = (1 + F·E_flux,β / E_cycle,host) · (1 + F·T_flux,β / T_cycle,host)   (eq. 5, predicted)
-//!
-//! Eq. 5 is exact when the coprocessor costs no energy and never delays the host.
+//! The synthetic EPP workload (`docs/epp.md`): R requests, each H deterministic host cycles
+//! followed by a request for B mask bits, run on the baseline β (the host alone, making its
+//! bits in software) and on architecture j (the host plus j's coprocessor); and the sweep of
+//! its flux F = B/H, the analogue of the paper's Figure 5.
 
-use crate::coprocessor::{Soc, SupplyStats};
+use super::gamma::{Eq5Terms, measured_gamma, predicted_gamma};
+use crate::chip::coprocessor::{Soc, SupplyStats};
+use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HostParams, HwModel};
-use crate::ledger::Ledger;
+use crate::hw::{GenKind, HwModel};
 use serde::Serialize;
 
 /// Default number of requests R.
@@ -94,53 +82,6 @@ pub fn run_workload(soc: &mut Soc, w: &Workload) -> Result<()> {
     Ok(())
 }
 
-/// The terms of eq. 5, SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Eq5Terms {
-    /// F, mask bits per deterministic host cycle.
-    pub flux: f64,
-    /// E_flux,β: baseline energy per mask bit, J.
-    pub energy_flux_baseline_j: f64,
-    /// T_flux,β: baseline time per mask bit, s.
-    pub time_flux_baseline_s: f64,
-    /// E_cycle,host: host energy per cycle, J.
-    pub energy_cycle_host_j: f64,
-    /// T_cycle,host: host clock period, s.
-    pub time_cycle_host_s: f64,
-}
-
-/// Γ predicted by eq. 5 for `host` at flux `flux`, with its terms. `None` when
-/// E_cycle,host = 0 (eq. 5 divides by it).
-pub fn predicted_gamma(host: &HostParams, flux: f64) -> (Option<f64>, Eq5Terms) {
-    let t = Eq5Terms {
-        flux,
-        energy_flux_baseline_j: host.software_rng.cycles_per_bit * host.software_rng.energy_per_cycle_j,
-        time_flux_baseline_s: host.software_rng.cycles_per_bit / host.clock_hz,
-        energy_cycle_host_j: host.energy_per_cycle_j,
-        time_cycle_host_s: 1.0 / host.clock_hz,
-    };
-    let g = if t.energy_cycle_host_j > 0.0 {
-        Some(
-            (1.0 + flux * t.energy_flux_baseline_j / t.energy_cycle_host_j)
-                * (1.0 + flux * t.time_flux_baseline_s / t.time_cycle_host_s),
-        )
-    } else {
-        None
-    };
-    (g, t)
-}
-
-/// Γ measured by eq. 4 from the baseline's and the architecture's ledgers (`None` when the
-/// architecture's EPP is 0, e.g. a zero-energy host).
-pub fn measured_gamma(baseline: &Ledger, arch: &Ledger) -> Option<f64> {
-    let d = arch.epp_js();
-    if d > 0.0 {
-        Some(baseline.epp_js() / d)
-    } else {
-        None
-    }
-}
-
 /// One architecture's EPP result.
 #[derive(Debug, Clone, Serialize)]
 pub struct EppResult {
@@ -174,7 +115,7 @@ impl EppResult {
 }
 
 /// Run `w` on `model`'s baseline and on `model`, with bits from `seed` (same seed for both).
-/// `keep_p` overrides the keep probability (see [`crate::coprocessor::resolve_keep_p`]).
+/// `keep_p` overrides the keep probability (see [`crate::chip::coprocessor::resolve_keep_p`]).
 pub fn evaluate(model: &HwModel, w: &Workload, keep_p: Option<f64>, seed: u64) -> Result<EppResult> {
     w.validate()?;
     let mut arch = Soc::new(model, keep_p, seed)?;

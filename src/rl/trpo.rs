@@ -22,7 +22,7 @@
 use crate::error::{Error, Result};
 use crate::mask::MaskVec;
 use crate::nn::{Dropout, Masks, Mlp, MlpSpec, Tape};
-use crate::train::checkpoint::{Reader, Writer};
+use crate::rl::checkpoint::{Reader, Writer};
 
 const LOG_2PI: f64 = 1.8378770664093453;
 

@@ -5,6 +5,7 @@
 //! carries the run's elapsed time on the host's time base. Entries are a fixed enum indexed
 //! into an array, so accounting on the hot path is two additions.
 
+use crate::report::{eng, render_table};
 use serde::{Serialize, Serializer};
 
 /// A named ledger entry. The string names (see [`Entry::name`]) appear in reports.
@@ -259,4 +260,49 @@ impl Serialize for Ledger {
         m.serialize_entry("entries", &entries)?;
         m.end()
     }
+}
+
+/// The ledger as a human table: one row per non-zero entry (count, its unit, energy, share
+/// of the total), then the total, the time and the EPP.
+pub fn ledger_table(led: &Ledger) -> String {
+    let total = led.energy_j();
+    let mut rows: Vec<Vec<String>> = led
+        .nonzero()
+        .map(|(e, t)| {
+            vec![
+                e.name().to_string(),
+                t.count.to_string(),
+                e.count_unit().to_string(),
+                eng(t.energy_j, "J"),
+                if total > 0.0 {
+                    eng(100.0 * t.energy_j / total, "")
+                } else {
+                    "-".into()
+                },
+            ]
+        })
+        .collect();
+    rows.push(vec![
+        "total".into(),
+        String::new(),
+        String::new(),
+        eng(total, "J"),
+        if total > 0.0 { "100".into() } else { "-".into() },
+    ]);
+    let mut s = render_table(
+        &["entry", "count", "count_unit", "energy_j", "share_percent"],
+        &rows,
+    );
+    s.push('\n');
+    s += &render_table(
+        &["quantity", "value"],
+        &[
+            vec!["host_cycles".into(), led.host_cycles.to_string()],
+            vec!["time_s".into(), eng(led.time_s(), "s")],
+            vec!["energy_j".into(), eng(total, "J")],
+            vec!["epp_js".into(), eng(led.epp_js(), "J·s")],
+            vec!["stall_fraction".into(), eng(led.stall_fraction(), "")],
+        ],
+    );
+    s
 }

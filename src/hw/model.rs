@@ -21,7 +21,7 @@ pub const MAX_LANES: u32 = 4096;
 pub const MAX_FIFO_DEPTH: u32 = 1 << 20;
 
 /// The embedded default architecture, used when `--hw` is not given.
-pub const DEFAULT_MODEL_JSON: &str = include_str!("../hw-models/pcmos-sa1100.json");
+pub const DEFAULT_MODEL_JSON: &str = include_str!("../../hw-models/pcmos-sa1100.json");
 /// File name of the embedded default, for messages and reports.
 pub const DEFAULT_MODEL_NAME: &str = "hw-models/pcmos-sa1100.json (embedded)";
 
@@ -546,7 +546,7 @@ impl PcmosParams {
     pub fn sigma_v(&self) -> f64 {
         match self.noise.model {
             NoiseModel::Rms => self.noise.rms_v.unwrap_or(f64::NAN),
-            NoiseModel::Thermal => crate::pcmos::thermal_sigma_v(
+            NoiseModel::Thermal => crate::physics::thermal_sigma_v(
                 self.noise.gain.unwrap_or(f64::NAN),
                 self.noise.resistance_ohm.unwrap_or(f64::NAN),
                 self.noise.bandwidth_hz,
@@ -630,13 +630,13 @@ impl PcmosParams {
             }
             (None, Some(p)) => {
                 check_keep_p(&format!("{at}.target_p"), p)?;
-                let vdd = crate::pcmos::vdd_for_p(p, self.sigma_v());
+                let vdd = crate::physics::vdd_for_p(p, self.sigma_v());
                 if vdd > self.vdd_max_v {
                     return Err(Error::bad_input(format!(
                         "field `{at}.target_p`: value {p} needs Vdd = {vdd:.4} V with σ = {:.4} V, above vdd_max_v = {} V; valid: p ≤ {:.6}",
                         self.sigma_v(),
                         self.vdd_max_v,
-                        crate::pcmos::p_for_vdd(self.vdd_max_v, self.sigma_v())
+                        crate::physics::p_for_vdd(self.vdd_max_v, self.sigma_v())
                     )));
                 }
             }

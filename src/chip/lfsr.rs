@@ -22,10 +22,10 @@
 //! has run that many steps (a 16-bit register with many lanes repeats soon; that is the
 //! hardware's limitation, not the model's).
 
+use crate::chip::bank::{LaneBank, LaneEvents};
+use crate::chip::bank::{TransitionCounter, or_bits};
 use crate::error::{Error, Result};
-use crate::generator::{LaneBank, LaneEvents};
 use crate::hw::LfsrParams;
-use crate::lanes::{TransitionCounter, or_bits};
 
 /// Feedback mask of the maximal-length Galois LFSR of `width_bits` (16, 32 or 64).
 pub fn feedback_mask(width_bits: u32) -> Option<u64> {

@@ -15,7 +15,7 @@
 //! | … | 4 | CRC-32 of every byte before it |
 //!
 //! Bits are cycle-major: bit `t·L + i` is lane i's output at cycle t (as produced by a
-//! [`crate::generator::LaneBank`]). Readers stream the payload; they allocate only the header
+//! [`crate::chip::bank::LaneBank`]). Readers stream the payload; they allocate only the header
 //! body, and only after checking its length against the file's size and the format's limit.
 
 use crate::error::{Error, Result};

@@ -9,12 +9,13 @@
 //! - every generator: bits per second, and the energy of one mask bit split by ledger entry,
 //!   with the noise source and leakage amortised over the bits of a full-rate cycle.
 
+use crate::chip::{pcmos, switch};
 use crate::error::{Error, Result};
 use crate::hw::{
     Activity, BusParams, EvalMode, GenKind, HwModel, LfsrParams, MaskGenParams, NoiseModel, PcmosParams,
     check_keep_p,
 };
-use crate::pcmos;
+use crate::physics;
 use crate::report::eng;
 use serde::Serialize;
 
@@ -365,7 +366,7 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
     let n = &p.noise;
     let thermal_input_rms_v = match n.model {
         NoiseModel::Rms => None,
-        NoiseModel::Thermal => Some(pcmos::thermal_sigma_v(
+        NoiseModel::Thermal => Some(physics::thermal_sigma_v(
             1.0,
             n.resistance_ohm.unwrap_or(f64::NAN),
             n.bandwidth_hz,
@@ -377,7 +378,7 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
     let (from, op) = match keep_p {
         Some(k) => (
             OperatingFrom::KeepP,
-            pcmos::OperatingPoint::for_keep_p(p, clock_hz, k).map_err(|e| e.context("--keep"))?,
+            switch::OperatingPoint::for_keep_p(p, clock_hz, k).map_err(|e| e.context("--keep"))?,
         ),
         None => (
             if p.vdd_v.is_some() {
@@ -385,7 +386,7 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
             } else {
                 OperatingFrom::TargetP
             },
-            pcmos::OperatingPoint::new(p, clock_hz)?,
+            switch::OperatingPoint::new(p, clock_hz)?,
         ),
     };
     let (sigma_v, vdd_v, prob) = (op.sigma_v, op.vdd_v, op.p);
@@ -397,7 +398,7 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
         Activity::Dynamic => 1.0,
         Activity::Static => p_one * (1.0 - p_one),
     };
-    let rho_noise = pcmos::ar1_rho(n.bandwidth_hz, clock_hz);
+    let rho_noise = physics::ar1_rho(n.bandwidth_hz, clock_hz);
     let ni = &p.nonideal;
     let eval_mode = match p.eval_mode {
         EvalMode::Auto if p.has_nonideality() => EvalMode::Exact,
@@ -405,15 +406,15 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
         m => m,
     };
     let p_one_fast_quantized = match eval_mode {
-        EvalMode::Fast => {
-            Some(crate::bernoulli::BernoulliWords::new(p_one, pcmos::FAST_PRECISION_BITS, 0)?.quantized_p())
-        }
+        EvalMode::Fast => Some(
+            crate::rng::bernoulli::BernoulliWords::new(p_one, pcmos::FAST_PRECISION_BITS, 0)?.quantized_p(),
+        ),
         _ => None,
     };
     // lanes ≤ hw::MAX_LANES (validated), so this allocation is bounded.
-    let lane_ps: Vec<f64> = pcmos::lane_offsets_v(ni, lanes as usize)
+    let lane_ps: Vec<f64> = switch::lane_offsets_v(ni, lanes as usize)
         .iter()
-        .map(|&off| pcmos::lane_p(&op, off, p.function, p.input_bit))
+        .map(|&off| switch::lane_p(&op, off, p.function, p.input_bit))
         .collect();
     let lane_p = spread(&lane_ps);
     Ok(PcmosDerived {
@@ -426,7 +427,7 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
         correct_value: correct,
         p_one,
         vdd_max_v: p.vdd_max_v,
-        p_at_vdd_max: pcmos::p_for_vdd(p.vdd_max_v, sigma_v),
+        p_at_vdd_max: physics::p_for_vdd(p.vdd_max_v, sigma_v),
         switching_energy_j: op.charge_energy_j,
         activity: p.activity,
         charges_per_eval,

@@ -1,0 +1,37 @@
+//! The chip: the probabilistic system-on-a-chip, cycle by cycle (DESIGN §3–4).
+//!
+//! * [`switch`]: one PCMOS switch at an operating point (σ, Vdd, p, ρ, energies), the
+//!   paper's Table-1 functions, per-lane threshold offsets;
+//! * [`bank`]: the [`LaneBank`] trait (L lanes, one bit each per coprocessor cycle, and their
+//!   physical events) and the bit-stream helpers banks share;
+//! * [`pcmos`]: arrays of PCMOS switches, exact (Gaussian noise per switch per cycle) or fast
+//!   (bit-sliced Bernoulli words); [`lfsr`]: LFSR + comparator lanes;
+//! * [`factory`]: the bank an architecture describes;
+//! * [`clock`]: the host and coprocessor clocks on one exact integer time base;
+//! * [`ledger`]: the named-entry energy and event ledger, and its table;
+//! * [`coprocessor`]: the coprocessor (word register, FIFO, clock gating, bus) and [`Soc`],
+//!   the host's view of it (or the software baseline);
+//! * [`vcd`]: IEEE 1364 waveforms of a run;
+//! * [`resolved`]: the derived view of a model, computed with these same models, so that
+//!   `psoc hw show` prints exactly what the simulator uses.
+//!
+//! Offers the rooms above [`Soc`] (the "host asks for n bits" interface), its [`Ledger`],
+//! the banks, and the resolved view. Depends on `hw`, `rng` and `physics`.
+
+pub mod bank;
+pub mod clock;
+pub mod coprocessor;
+pub mod factory;
+pub mod ledger;
+pub mod lfsr;
+pub mod pcmos;
+pub mod resolved;
+pub mod switch;
+pub mod vcd;
+
+pub use bank::{LaneBank, LaneEvents};
+pub use clock::ClockRatio;
+pub use coprocessor::{Coprocessor, DEFAULT_KEEP_P, Soc, SupplyStats, resolve_keep_p};
+pub use factory::{build_bank, operating_point};
+pub use ledger::{Entry, Ledger, ledger_table};
+pub use switch::OperatingPoint;

@@ -1,0 +1,215 @@
+/// Per-lane threshold offsets of one chip (process variation), V: lane i's read threshold
+/// is Vdd/2 + offset_i, offset_i ~ N(0, offset_sigma_v²), drawn once per chip from
+/// `nonideal.chip_seed`.
+///
+/// Deterministic: offset_i = offset_sigma_v · Φ⁻¹(u_i), u_i = ((w_i >> 11) + ½)·2⁻⁵³ ∈ (0, 1), where w_i
+/// is the i-th output of `Xoshiro256PlusPlus::seed_from_u64(chip_seed)`, so a
+/// chip's first lanes keep their offsets when `lanes` grows. All zeros when
+/// `offset_sigma_v` is 0 (the non-ideality is off). `lanes` should be a validated lane count
+/// (at most `hw::MAX_LANES`).
+pub fn lane_offsets_v(nonideal: &crate::hw::NonIdealParams, lanes: usize) -> Vec<f64> {
+    use rand::{Rng, SeedableRng};
+    let sigma = nonideal.offset_sigma_v;
+    if sigma == 0.0 {
+        return vec![0.0; lanes];
+    }
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(nonideal.chip_seed);
+    (0..lanes)
+        .map(|_| {
+            let u = ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64);
+            sigma * phi_inv(u)
+        })
+        .collect()
+}
+
+use crate::error::{Error, Result};
+use crate::hw::{Activity, PcmosParams, SwitchFunction};
+use crate::physics::{ar1_rho, p_for_vdd, phi, phi_inv, switching_energy_j, vdd_for_p};
+
+/// The value a switch computing `function` on `input_bit` should emit (the paper's Table 1).
+pub fn correct_value(function: SwitchFunction, input_bit: u8) -> bool {
+    match function {
+        SwitchFunction::Identity => input_bit != 0,
+        SwitchFunction::Complement => input_bit == 0,
+        SwitchFunction::ConstantZero => false,
+        SwitchFunction::ConstantOne => true,
+    }
+}
+
+/// One PCMOS configuration with every derived value resolved: the noise, the supply, the
+/// probability of correctness, the temporal correlation and the energy of each event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OperatingPoint {
+    /// RMS noise voltage at the output node, V (given, or from the thermal noise source).
+    pub sigma_v: f64,
+    /// Supply voltage, V.
+    pub vdd_v: f64,
+    /// Probability that a switch with zero threshold offset emits its correct value:
+    /// Φ(Vdd / (2σ)), in (0.5, 1).
+    pub p: f64,
+    /// Lag-one correlation of each lane's noise at the coprocessor clock:
+    /// exp(−2π·Δf/f_clk) when `temporal_correlation` is on, else 0.
+    pub rho: f64,
+    /// Fraction of the noise variance shared by all lanes, in [0, 1).
+    pub common_mode_fraction: f64,
+    /// Coprocessor clock, Hz.
+    pub clock_hz: f64,
+    /// Energy of one charging of the switched capacitance, C·Vdd², J.
+    pub charge_energy_j: f64,
+    /// Activity model of the switched capacitance.
+    pub activity: Activity,
+    /// Switched-capacitance energy drawn at every evaluation, J: C·Vdd² for `dynamic`
+    /// activity (precharged node), 0 for `static`.
+    pub switch_energy_per_evaluation_j: f64,
+    /// Switched-capacitance energy drawn at each output 0→1 transition, J: C·Vdd² for
+    /// `static` activity, 0 for `dynamic`.
+    pub switch_energy_per_rising_transition_j: f64,
+    /// Energy of the sampling latch per evaluation, J.
+    pub latch_energy_j: f64,
+    /// Power of the noise source while the coprocessor runs, W.
+    pub noise_source_power_w: f64,
+    /// The Table-1 function of every switch.
+    pub function: SwitchFunction,
+    /// The input bit applied to every switch.
+    pub input_bit: u8,
+}
+
+impl OperatingPoint {
+    /// Resolve `params` as configured: Vdd from `vdd_v`, or from `target_p` via
+    /// Vdd = 2σ·Φ⁻¹(p). `clock_hz` is the coprocessor clock (sets ρ).
+    pub fn new(params: &PcmosParams, clock_hz: f64) -> Result<Self> {
+        let sigma_v = checked_sigma(params)?;
+        let vdd_v = match (params.vdd_v, params.target_p) {
+            (Some(v), None) => v,
+            (None, Some(p)) => {
+                crate::hw::check_keep_p("mask_generator.pcmos.target_p", p)?;
+                vdd_for_p(p, sigma_v)
+            }
+            _ => {
+                return Err(Error::bad_input(
+                    "fields `mask_generator.pcmos.vdd_v` / `mask_generator.pcmos.target_p`: give exactly one",
+                ));
+            }
+        };
+        Self::resolve(params, clock_hz, sigma_v, vdd_v)
+    }
+
+    /// Resolve `params` at an explicit probability of correctness `p` (overriding `vdd_v` /
+    /// `target_p`). Errors when p ∉ (0.5, 1) or when the supply it needs exceeds
+    /// `vdd_max_v`.
+    pub fn for_keep_p(params: &PcmosParams, clock_hz: f64, p: f64) -> Result<Self> {
+        crate::hw::check_keep_p("keep_p", p)?;
+        let sigma_v = checked_sigma(params)?;
+        let vdd_v = vdd_for_p(p, sigma_v);
+        if vdd_v.is_nan() || vdd_v > params.vdd_max_v {
+            return Err(Error::bad_input(format!(
+                "keep_p: value {p} needs Vdd = {vdd_v:.4} V with σ = {sigma_v:.4} V, above \
+                 mask_generator.pcmos.vdd_max_v = {} V; valid: (0.5, {:.6}]",
+                params.vdd_max_v,
+                p_for_vdd(params.vdd_max_v, sigma_v)
+            )));
+        }
+        Self::resolve(params, clock_hz, sigma_v, vdd_v)
+    }
+
+    fn resolve(params: &PcmosParams, clock_hz: f64, sigma_v: f64, vdd_v: f64) -> Result<Self> {
+        if !(clock_hz.is_finite() && clock_hz > 0.0) {
+            return Err(Error::out_of_range(
+                "mask_generator.clock_hz",
+                clock_hz,
+                "(0, 1e11]",
+            ));
+        }
+        if !(vdd_v.is_finite() && vdd_v > 0.0 && vdd_v <= params.vdd_max_v) {
+            return Err(Error::out_of_range(
+                "mask_generator.pcmos.vdd_v",
+                vdd_v,
+                &format!("(0, vdd_max_v = {}] V", params.vdd_max_v),
+            ));
+        }
+        let p = p_for_vdd(vdd_v, sigma_v);
+        let rho = if params.nonideal.temporal_correlation {
+            ar1_rho(params.noise.bandwidth_hz, clock_hz)
+        } else {
+            0.0
+        };
+        let charge = switching_energy_j(params.capacitance_f, vdd_v);
+        let (per_eval, per_rise) = match params.activity {
+            Activity::Dynamic => (charge, 0.0),
+            Activity::Static => (0.0, charge),
+        };
+        Ok(OperatingPoint {
+            sigma_v,
+            vdd_v,
+            p,
+            rho,
+            common_mode_fraction: params.nonideal.common_mode_fraction,
+            clock_hz,
+            charge_energy_j: charge,
+            activity: params.activity,
+            switch_energy_per_evaluation_j: per_eval,
+            switch_energy_per_rising_transition_j: per_rise,
+            latch_energy_j: params.latch_energy_j,
+            noise_source_power_w: params.noise_source_power_w,
+            function: params.function,
+            input_bit: params.input_bit,
+        })
+    }
+
+    /// The value every switch should emit (Table 1 applied to the input bit).
+    pub fn correct_value(&self) -> bool {
+        correct_value(self.function, self.input_bit)
+    }
+
+    /// Probability that a switch with zero offset emits a 1: p when its correct value is 1,
+    /// 1 − p when it is 0.
+    pub fn p_one(&self) -> f64 {
+        if self.correct_value() {
+            self.p
+        } else {
+            1.0 - self.p
+        }
+    }
+}
+
+fn checked_sigma(params: &PcmosParams) -> Result<f64> {
+    let s = params.sigma_v();
+    if s.is_finite() && s > 0.0 {
+        Ok(s)
+    } else {
+        Err(Error::out_of_range(
+            "mask_generator.pcmos.noise (σ, V)",
+            s,
+            "(0, 10] V",
+        ))
+    }
+}
+
+/// Probability that a lane with threshold offset `offset_v` emits its correct value.
+///
+/// The output node sits at Vdd (correct value 1) or 0 (correct value 0) plus noise of RMS σ
+/// and is read against Vdd/2 + offset, so p_i = Φ((Vdd/2 − offset)/σ) when the correct value
+/// is 1 and Φ((Vdd/2 + offset)/σ) when it is 0. The noise's split into own and common-mode
+/// parts and its temporal correlation do not change this marginal (total variance σ²).
+pub fn lane_p(op: &OperatingPoint, offset_v: f64, function: SwitchFunction, input_bit: u8) -> f64 {
+    let half = 0.5 * op.vdd_v;
+    if correct_value(function, input_bit) {
+        phi((half - offset_v) / op.sigma_v)
+    } else {
+        phi((half + offset_v) / op.sigma_v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table1_correct_values() {
+        use SwitchFunction::*;
+        assert!(correct_value(Identity, 1) && !correct_value(Identity, 0));
+        assert!(correct_value(Complement, 0) && !correct_value(Complement, 1));
+        assert!(!correct_value(ConstantZero, 0) && !correct_value(ConstantZero, 1));
+        assert!(correct_value(ConstantOne, 0) && correct_value(ConstantOne, 1));
+    }
+}

@@ -1,0 +1,186 @@
+//! Numbers and tables for people and for CSV: engineering notation that never rounds a
+//! non-zero value to 0, aligned text tables, RFC 4180 fields.
+
+/// SI prefixes from 10⁻²⁴ to 10²⁴, in steps of 10³.
+const PREFIXES: [&str; 17] = [
+    "y", "z", "a", "f", "p", "n", "µ", "m", "", "k", "M", "G", "T", "P", "E", "Z", "Y",
+];
+
+/// Split `v` (finite, non-zero) into a mantissa of `sig` significant digits in [1, 1000) and
+/// an exponent that is a multiple of 3, with the rounding carried (999.7 → 1.00, exponent + 3).
+fn eng_parts(v: f64, sig: usize) -> (String, i32) {
+    let a = v.abs();
+    let mut exp3 = (a.log10() / 3.0).floor() as i32 * 3;
+    // log10 may land a hair below an exact power of ten; correct by one step either way.
+    let mut m = a / 10f64.powi(exp3);
+    if m >= 1000.0 {
+        exp3 += 3;
+        m /= 1000.0;
+    } else if m < 1.0 {
+        exp3 -= 3;
+        m *= 1000.0;
+    }
+    let decimals = |m: f64| {
+        let int_digits = if m >= 100.0 {
+            3
+        } else if m >= 10.0 {
+            2
+        } else {
+            1
+        };
+        sig.saturating_sub(int_digits)
+    };
+    let mut s = format!("{:.*}", decimals(m), m);
+    // Rounding can carry into the next decade (9.995 → "10.00", 999.6 → "1000").
+    let r: f64 = s.parse().unwrap_or(m);
+    if r >= 1000.0 {
+        exp3 += 3;
+        s = format!("{:.*}", sig.saturating_sub(1), r / 1000.0);
+    } else if decimals(r) != decimals(m) {
+        s = format!("{:.*}", decimals(r), r);
+    }
+    let sign = if v < 0.0 { "-" } else { "" };
+    (format!("{sign}{s}"), exp3)
+}
+
+/// Format `v` in engineering notation with 3 significant digits and an SI prefix before
+/// `unit` (e.g. `eng(1.36e-9, "J")` → `"1.36 nJ"`). Zero prints as `"0 J"`; values beyond the
+/// prefix range use an exponent. With an empty unit the exponent is written `e-3` style
+/// (`eng(0.016, "")` → `"16.0e-3"`), since a bare prefix on a pure number misleads.
+pub fn eng(v: f64, unit: &str) -> String {
+    eng_sig(v, unit, 3)
+}
+
+/// [`eng`] with `sig` significant digits (1..=17).
+pub fn eng_sig(v: f64, unit: &str, sig: usize) -> String {
+    let sig = sig.clamp(1, 17);
+    let sep = if unit.is_empty() { "" } else { " " };
+    if v.is_nan() {
+        return "NaN".to_string();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return format!("0{sep}{unit}");
+    }
+    let (m, e) = eng_parts(v, sig);
+    if unit.is_empty() {
+        return if e == 0 { m } else { format!("{m}e{e}") };
+    }
+    let idx = e / 3 + 8;
+    if (0..PREFIXES.len() as i32).contains(&idx) {
+        format!("{m} {}{unit}", PREFIXES[idx as usize])
+    } else {
+        format!("{m}e{e} {unit}")
+    }
+}
+
+/// Render a plain-text table: a header row, a rule, and right-aligned cells (the first
+/// column left-aligned). Column widths follow the widest cell (counted in characters).
+pub fn render_table(headers: &[&str], rows: &[Vec<String>]) -> String {
+    let ncol = headers.len();
+    let mut w: Vec<usize> = headers.iter().map(|h| h.chars().count()).collect();
+    for r in rows {
+        for (i, c) in r.iter().enumerate().take(ncol) {
+            w[i] = w[i].max(c.chars().count());
+        }
+    }
+    let pad = |s: &str, width: usize, left: bool| {
+        let n = width.saturating_sub(s.chars().count());
+        if left {
+            format!("{s}{}", " ".repeat(n))
+        } else {
+            format!("{}{s}", " ".repeat(n))
+        }
+    };
+    let mut out = String::new();
+    let line = |cells: Vec<String>| cells.join("  ").trim_end().to_string() + "\n";
+    out += &line(
+        headers
+            .iter()
+            .enumerate()
+            .map(|(i, h)| pad(h, w[i], i == 0))
+            .collect(),
+    );
+    out += &line(w.iter().map(|&n| "-".repeat(n)).collect());
+    for r in rows {
+        out += &line(
+            (0..ncol)
+                .map(|i| pad(r.get(i).map(String::as_str).unwrap_or(""), w[i], i == 0))
+                .collect(),
+        );
+    }
+    out
+}
+
+/// One CSV field, quoted (RFC 4180) only when it holds a comma, quote or line break.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// One CSV line (with its `\n`) from fields.
+pub fn csv_line<S: AsRef<str>>(fields: &[S]) -> String {
+    let mut s = fields
+        .iter()
+        .map(|f| csv_field(f.as_ref()))
+        .collect::<Vec<_>>()
+        .join(",");
+    s.push('\n');
+    s
+}
+
+/// An `f64` for CSV: full precision (shortest round-trip form); NaN / ±inf as `nan` / `inf`
+/// / `-inf`, and an absent value as the empty field.
+pub fn csv_num(v: Option<f64>) -> String {
+    match v {
+        None => String::new(),
+        Some(x) if x.is_nan() => "nan".into(),
+        Some(x) if x.is_infinite() => {
+            if x > 0.0 {
+                "inf".into()
+            } else {
+                "-inf".into()
+            }
+        }
+        Some(x) => format!("{x}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn engineering_notation() {
+        assert_eq!(eng(1.36e-9, "J"), "1.36 nJ");
+        assert_eq!(eng(4.854e-9, "s"), "4.85 ns");
+        assert_eq!(eng(0.0, "J"), "0 J");
+        assert_eq!(eng(123456.0, "Hz"), "123 kHz");
+        assert_eq!(eng(999.7, "J"), "1.00 kJ");
+        assert_eq!(eng(9.996e-6, "s"), "10.0 µs");
+        assert_eq!(eng(99.96, "J"), "100 J");
+        assert_eq!(eng(-2.5e-3, "W"), "-2.50 mW");
+        assert_eq!(eng(0.016, ""), "16.0e-3");
+        assert_eq!(eng(3.0, ""), "3.00");
+        assert_eq!(eng(1e-30, "J"), "1.00e-30 J");
+        assert_eq!(eng(1e-12, "J"), "1.00 pJ");
+        // A tiny non-zero value never prints as zero.
+        assert_ne!(eng(2.87e-21, "J"), "0 J");
+        assert_eq!(eng(2.87e-21, "J"), "2.87 zJ");
+        assert_eq!(eng_sig(1.27348, "", 5), "1.2735");
+        assert_eq!(eng_sig(99.9996, "", 5), "100.00");
+        assert_eq!(eng_sig(999.9996, "J", 5), "1.0000 kJ");
+    }
+
+    #[test]
+    fn csv_quoting() {
+        assert_eq!(csv_line(&["a", "b,c", "d\"e"]), "a,\"b,c\",\"d\"\"e\"\n");
+        assert_eq!(csv_num(Some(0.1)), "0.1");
+        assert_eq!(csv_num(None), "");
+    }
+}

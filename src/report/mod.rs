@@ -1,0 +1,14 @@
+//! Report output: engineering notation for human tables, CSV and JSON twins, atomic file
+//! writes, and the Γ-vs-flux SVG plot (the analogue of the paper's Figure 5).
+//!
+//! Conventions (DESIGN §5): SI base units with the unit in every column or key name; human
+//! tables print three significant digits with an SI prefix, so no non-zero value is ever shown
+//! as 0; CSV keeps full precision (Rust's shortest round-trip form of an `f64`).
+
+pub mod files;
+pub mod format;
+pub mod plot;
+
+pub use files::{sha256_hex, write_atomic, write_json};
+pub use format::{csv_field, csv_line, csv_num, eng, eng_sig, render_table};
+pub use plot::{GammaSeries, gamma_vs_flux_svg};

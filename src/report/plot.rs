@@ -1,0 +1,156 @@
+//! SVG plots (plotters, SVG backend): the Γ-vs-flux figure, the analogue of the paper's Figure 5.
+
+use super::format::eng;
+use crate::error::{Error, Result};
+
+/// One curve pair of the Γ-vs-flux plot: an architecture's measured points and predicted line.
+#[derive(Debug, Clone)]
+pub struct GammaSeries {
+    /// Architecture name (legend label).
+    pub name: String,
+    /// (flux, Γ measured by eq. 4) points.
+    pub measured: Vec<(f64, f64)>,
+    /// (flux, Γ predicted by eq. 5) points, drawn as a line.
+    pub predicted: Vec<(f64, f64)>,
+}
+
+/// Render the Γ-vs-flux plot as SVG text. Upper panel: log-x flux, log-y gain, measured as
+/// markers (one shape per architecture, so coinciding curves stay visible) and predicted as
+/// lines. Lower panel: measured / predicted, which shows what the coprocessor's energy, the
+/// bus and stalls cost against eq. 5.
+pub fn gamma_vs_flux_svg(series: &[GammaSeries], title: &str) -> Result<String> {
+    use plotters::prelude::*;
+    let ok = |&(x, y): &(f64, f64)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+    for &(x, y) in series
+        .iter()
+        .flat_map(|s| s.measured.iter().chain(s.predicted.iter()))
+        .filter(|p| ok(p))
+    {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err(Error::internal("gamma_vs_flux plot: no positive finite points"));
+    }
+    // Pad the ranges so points do not sit on the frame; Γ near 1 still shows a decade.
+    let (x0, x1) = (x0 / 1.5, x1 * 1.5);
+    let (y0, y1) = ((y0 / 1.3).min(0.8), (y1 * 1.5).max(2.0));
+    // Measured / predicted at each measured flux (predicted interpolated log-log).
+    let ratio = |s: &GammaSeries| -> Vec<(f64, f64)> {
+        let pred: Vec<(f64, f64)> = s.predicted.iter().copied().filter(|p| ok(p)).collect();
+        s.measured
+            .iter()
+            .copied()
+            .filter(|p| ok(p))
+            .filter_map(|(x, y)| {
+                let i = pred.windows(2).position(|w| w[0].0 <= x && x <= w[1].0)?;
+                let (a, b) = (pred[i], pred[i + 1]);
+                let t = if b.0 > a.0 {
+                    (x.ln() - a.0.ln()) / (b.0.ln() - a.0.ln())
+                } else {
+                    0.0
+                };
+                let yp = (a.1.ln() + t * (b.1.ln() - a.1.ln())).exp();
+                Some((x, y / yp))
+            })
+            .collect()
+    };
+    let ratios: Vec<Vec<(f64, f64)>> = series.iter().map(ratio).collect();
+    let rmin = ratios.iter().flatten().map(|p| p.1).fold(1.0f64, f64::min);
+    let rmax = ratios.iter().flatten().map(|p| p.1).fold(1.0f64, f64::max);
+    let pad = ((rmax - rmin) * 0.1).max(0.01);
+    let plot_err = |e: String| Error::internal(format!("gamma_vs_flux plot: {e}"));
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(23, 190, 207),
+    ];
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 760)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(e.to_string()))?;
+        let (upper, lower) = root.split_vertically(540);
+        let mut chart = ChartBuilder::on(&upper)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(|e| plot_err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("flux F = mask bits per deterministic host cycle")
+            .y_desc("EPP gain Γ")
+            .x_label_formatter(&|x| eng(*x, ""))
+            .y_label_formatter(&|y| eng(*y, ""))
+            .draw()
+            .map_err(|e| plot_err(e.to_string()))?;
+        for (i, s) in series.iter().enumerate() {
+            let c = colours[i % colours.len()];
+            let pred: Vec<(f64, f64)> = s.predicted.iter().copied().filter(|p| ok(p)).collect();
+            let meas: Vec<(f64, f64)> = s.measured.iter().copied().filter(|p| ok(p)).collect();
+            chart
+                .draw_series(LineSeries::new(pred, c.stroke_width(2)))
+                .map_err(|e| plot_err(e.to_string()))?
+                .label(format!("{} predicted (eq. 5)", s.name))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            let label = format!("{} measured (eq. 4)", s.name);
+            // One marker shape per architecture, decreasing in size, so that coinciding
+            // points of several architectures all stay visible.
+            let drawn = match i % 4 {
+                0 => chart.draw_series(meas.into_iter().map(|p| Circle::new(p, 9, c.stroke_width(2)))),
+                1 => chart.draw_series(meas.into_iter().map(|p| TriangleMarker::new(p, 7, c.filled()))),
+                2 => chart.draw_series(meas.into_iter().map(|p| Cross::new(p, 5, c.stroke_width(2)))),
+                _ => chart.draw_series(meas.into_iter().map(|p| Circle::new(p, 3, c.filled()))),
+            }
+            .map_err(|e| plot_err(e.to_string()))?;
+            drawn
+                .label(label)
+                .legend(move |(x, y)| -> DynElement<'static, SVGBackend, (i32, i32)> {
+                    let at = (x + 10, y);
+                    match i % 4 {
+                        0 => Circle::new(at, 6, c.stroke_width(2)).into_dyn(),
+                        1 => TriangleMarker::new(at, 6, c.filled()).into_dyn(),
+                        2 => Cross::new(at, 4, c.stroke_width(2)).into_dyn(),
+                        _ => Circle::new(at, 3, c.filled()).into_dyn(),
+                    }
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| plot_err(e.to_string()))?;
+
+        let mut rc = ChartBuilder::on(&lower)
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d((x0..x1).log_scale(), (rmin - pad)..(rmax + pad))
+            .map_err(|e| plot_err(e.to_string()))?;
+        rc.configure_mesh()
+            .x_desc("flux F = mask bits per deterministic host cycle")
+            .y_desc("measured / predicted")
+            .x_label_formatter(&|x| eng(*x, ""))
+            .y_label_formatter(&|y| format!("{y:.3}"))
+            .draw()
+            .map_err(|e| plot_err(e.to_string()))?;
+        for (i, r) in ratios.into_iter().enumerate() {
+            let c = colours[i % colours.len()];
+            rc.draw_series(LineSeries::new(r.clone(), c.stroke_width(1)))
+                .map_err(|e| plot_err(e.to_string()))?;
+            rc.draw_series(r.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+                .map_err(|e| plot_err(e.to_string()))?;
+        }
+        root.present().map_err(|e| plot_err(e.to_string()))?;
+    }
+    Ok(svg)
+}
