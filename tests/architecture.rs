@@ -32,7 +32,9 @@ struct Order {
 /// Reads the fenced block ```` ```layers ```` of architecture.md: one room per line, top first;
 /// a line `leaves: a b` names the rooms that anyone may use.
 fn parse_order(md: &str) -> Result<Order, String> {
-    let start = md.find("```layers\n").ok_or("docs/architecture.md has no ```layers block")?;
+    let start = md
+        .find("```layers\n")
+        .ok_or("docs/architecture.md has no ```layers block")?;
     let body = &md[start + "```layers\n".len()..];
     let end = body.find("```").ok_or("unterminated ```layers block")?;
     let mut layers = Vec::new();
@@ -161,7 +163,13 @@ fn expand(tree: &str, prefix: &[String], out: &mut Vec<Vec<String>>) {
     } else {
         let mut p = prefix.to_vec();
         p.extend(
-            tree.split(" as ").next().unwrap().split("::").map(str::trim).filter(|s| !s.is_empty()).map(String::from),
+            tree.split(" as ")
+                .next()
+                .unwrap()
+                .split("::")
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .map(String::from),
         );
         if p.len() > prefix.len() || !prefix.is_empty() {
             out.push(p);
@@ -177,8 +185,11 @@ fn referenced_paths(src: &Source) -> Vec<Vec<String>> {
     // `super::` names the file itself and is skipped.
     let here = src.module.clone();
     let is_mod_rs = src.file.ends_with("mod.rs");
-    let parent: Vec<String> =
-        if is_mod_rs { here[..here.len().saturating_sub(1)].to_vec() } else { here[..here.len() - 1].to_vec() };
+    let parent: Vec<String> = if is_mod_rs {
+        here[..here.len().saturating_sub(1)].to_vec()
+    } else {
+        here[..here.len() - 1].to_vec()
+    };
     let inline_mod = code.lines().scan(0usize, |pos, l| {
         let start = *pos;
         *pos += l.len() + 1;
@@ -187,7 +198,10 @@ fn referenced_paths(src: &Source) -> Vec<Vec<String>> {
     let mut inline_start = code.len();
     for (start, l) in inline_mod {
         let t = l.trim_start();
-        let t = t.strip_prefix("pub(crate) ").or_else(|| t.strip_prefix("pub ")).unwrap_or(t);
+        let t = t
+            .strip_prefix("pub(crate) ")
+            .or_else(|| t.strip_prefix("pub "))
+            .unwrap_or(t);
         if let Some(rest) = t.strip_prefix("mod ")
             && rest.trim_end().ends_with('{')
         {
@@ -231,11 +245,19 @@ fn referenced_paths(src: &Source) -> Vec<Vec<String>> {
     // `use` items with a path relative to this module (`use c::C;` in a `mod.rs`, `self::`).
     for stmt in code[..inline_start].split(';') {
         let t = stmt.trim_start();
-        let t = t.strip_prefix("pub(crate) ").or_else(|| t.strip_prefix("pub ")).unwrap_or(t);
-        let Some(tree) = t.strip_prefix("use ") else { continue };
+        let t = t
+            .strip_prefix("pub(crate) ")
+            .or_else(|| t.strip_prefix("pub "))
+            .unwrap_or(t);
+        let Some(tree) = t.strip_prefix("use ") else {
+            continue;
+        };
         let tree = tree.trim();
         let tree = tree.strip_prefix("self::").unwrap_or(tree);
-        if ["crate::", "super::", "$crate::"].iter().any(|a| tree.starts_with(a)) {
+        if ["crate::", "super::", "$crate::"]
+            .iter()
+            .any(|a| tree.starts_with(a))
+        {
             continue;
         }
         expand(tree, &here, &mut out);
@@ -250,15 +272,19 @@ fn resolve<'a>(path: &[String], files: &'a BTreeMap<Vec<String>, String>) -> Opt
 
 /// Every violation of the written order, and every cycle, as messages naming the files.
 fn check(sources: &[Source], order: &Order) -> Vec<String> {
-    let files: BTreeMap<Vec<String>, String> =
-        sources.iter().map(|s| (s.module.clone(), s.file.clone())).collect();
+    let files: BTreeMap<Vec<String>, String> = sources
+        .iter()
+        .map(|s| (s.module.clone(), s.file.clone()))
+        .collect();
     let room_of: BTreeMap<&String, &String> = sources.iter().map(|s| (&s.file, &s.module[0])).collect();
     let rank = |room: &str| order.layers.iter().position(|r| r == room);
     let mut errors = Vec::new();
     let rooms: BTreeSet<&String> = sources.iter().map(|s| &s.module[0]).collect();
     for room in &rooms {
         if rank(room).is_none() && !order.leaves.contains(room) {
-            errors.push(format!("room `{room}` (src/{room}) is not in the order of docs/architecture.md"));
+            errors.push(format!(
+                "room `{room}` (src/{room}) is not in the order of docs/architecture.md"
+            ));
         }
     }
     let mut graph: BTreeMap<&String, BTreeSet<&String>> = BTreeMap::new();
@@ -283,7 +309,10 @@ fn check(sources: &[Source], order: &Order) -> Vec<String> {
                 (Some(a), Some(b)) => a < b,
                 // Leaves use leaves further down their own list only.
                 _ => {
-                    let (a, b) = (order.leaves.iter().position(|r| r == rf), order.leaves.iter().position(|r| r == rt));
+                    let (a, b) = (
+                        order.leaves.iter().position(|r| r == rf),
+                        order.leaves.iter().position(|r| r == rt),
+                    );
                     matches!((a, b), (Some(a), Some(b)) if a < b)
                 }
             };
@@ -339,9 +368,17 @@ fn imports_follow_the_written_order_and_form_no_cycle() {
     let mut sources = Vec::new();
     let src = crate_root().join("src");
     collect(&src, &src, &mut sources);
-    assert!(sources.len() > 50, "found only {} files under src/", sources.len());
+    assert!(
+        sources.len() > 50,
+        "found only {} files under src/",
+        sources.len()
+    );
     let errors = check(&sources, &order);
-    assert!(errors.is_empty(), "architecture violations:\n{}", errors.join("\n"));
+    assert!(
+        errors.is_empty(),
+        "architecture violations:\n{}",
+        errors.join("\n")
+    );
 }
 
 #[test]
@@ -353,12 +390,20 @@ fn src_holds_only_the_crate_roots_and_leaves_and_every_room_says_what_it_models(
         let p = e.unwrap().path();
         let name = p.file_stem().unwrap().to_string_lossy().into_owned();
         if p.is_dir() {
-            assert!(order.layers.contains(&name) || order.leaves.contains(&name), "src/{name}/ is not in the order");
+            assert!(
+                order.layers.contains(&name) || order.leaves.contains(&name),
+                "src/{name}/ is not in the order"
+            );
             let m = fs::read_to_string(p.join("mod.rs")).unwrap_or_default();
-            assert!(m.starts_with("//!"), "src/{name}/mod.rs must open with a //! doc saying what the room models");
+            assert!(
+                m.starts_with("//!"),
+                "src/{name}/mod.rs must open with a //! doc saying what the room models"
+            );
         } else {
             assert!(
-                ["lib", "main"].contains(&name.as_str()) || order.leaves.contains(&name) || order.layers.contains(&name),
+                ["lib", "main"].contains(&name.as_str())
+                    || order.leaves.contains(&name)
+                    || order.layers.contains(&name),
                 "src/{name}.rs: only lib.rs, main.rs and the leaves of the order may sit in src/"
             );
         }
@@ -369,7 +414,10 @@ fn src_holds_only_the_crate_roots_and_leaves_and_every_room_says_what_it_models(
 /// path hidden in a brace group, and must not see doc links or `mod` declarations.
 #[test]
 fn the_checker_catches_what_it_exists_for() {
-    let order = Order { layers: vec!["top".into(), "low".into()], leaves: vec!["error".into()] };
+    let order = Order {
+        layers: vec!["top".into(), "low".into()],
+        leaves: vec!["error".into()],
+    };
     let src = |file: &str, module: &[&str], text: &str| Source {
         file: file.into(),
         module: module.iter().map(|s| s.to_string()).collect(),
@@ -377,9 +425,21 @@ fn the_checker_catches_what_it_exists_for() {
     };
     let clean = vec![
         src("src/top/mod.rs", &["top"], "//! Top.\npub mod a;\n"),
-        src("src/top/a.rs", &["top", "a"], "use crate::low::b::B;\nuse crate::error::Error;\n"),
-        src("src/low/mod.rs", &["low"], "//! Low. See [`crate::top::a`].\npub mod b;\n"),
-        src("src/low/b.rs", &["low", "b"], "pub struct B;\n// crate::top::a is not code\n"),
+        src(
+            "src/top/a.rs",
+            &["top", "a"],
+            "use crate::low::b::B;\nuse crate::error::Error;\n",
+        ),
+        src(
+            "src/low/mod.rs",
+            &["low"],
+            "//! Low. See [`crate::top::a`].\npub mod b;\n",
+        ),
+        src(
+            "src/low/b.rs",
+            &["low", "b"],
+            "pub struct B;\n// crate::top::a is not code\n",
+        ),
         src("src/error.rs", &["error"], "pub struct Error;\n"),
     ];
     assert_eq!(check(&clean, &order), Vec::<String>::new());
@@ -387,13 +447,28 @@ fn the_checker_catches_what_it_exists_for() {
     let mut upward = clean;
     upward[3].text = "use crate::{error::Error, top::a};\n".into();
     let e = check(&upward, &order);
-    assert!(e.iter().any(|m| m.contains("src/low/b.rs uses src/top/a.rs")), "{e:?}");
+    assert!(
+        e.iter().any(|m| m.contains("src/low/b.rs uses src/top/a.rs")),
+        "{e:?}"
+    );
 
     let cyclic = vec![
-        src("src/low/mod.rs", &["low"], "//! Low.\npub mod b;\npub mod c;\npub use c::C;\n"),
+        src(
+            "src/low/mod.rs",
+            &["low"],
+            "//! Low.\npub mod b;\npub mod c;\npub use c::C;\n",
+        ),
         src("src/low/b.rs", &["low", "b"], "use super::C;\npub struct B;\n"),
-        src("src/low/c.rs", &["low", "c"], "pub struct C(crate::low::b::B);\n#[cfg(test)]\nmod tests {\n    use super::*;\n}\n"),
+        src(
+            "src/low/c.rs",
+            &["low", "c"],
+            "pub struct C(crate::low::b::B);\n#[cfg(test)]\nmod tests {\n    use super::*;\n}\n",
+        ),
     ];
     let e = check(&cyclic, &order);
-    assert!(e.iter().any(|m| m.starts_with("import cycle") && m.contains("src/low/b.rs")), "{e:?}");
+    assert!(
+        e.iter()
+            .any(|m| m.starts_with("import cycle") && m.contains("src/low/b.rs")),
+        "{e:?}"
+    );
 }

@@ -731,6 +731,41 @@ fn vcd_parses_back_and_matches_the_run() {
     assert!(j["stats"]["coproc_cycles_gated"].as_u64().unwrap() > 0);
 }
 
+/// The dump is streamed, so a run longer than any in-memory cap (the old limit was 250,000
+/// coprocessor cycles; this run has about 273,000) is traced whole: the same checks,
+/// and the last time stamp is the end of the run.
+#[test]
+fn a_long_run_is_traced_whole() {
+    let (_, _, j) = check_vcd_run("1000000", "2");
+    let s = &j["stats"];
+    let cycles = s["coproc_cycles_active"].as_u64().unwrap()
+        + s["coproc_cycles_gated"].as_u64().unwrap()
+        + s["coproc_cycles_discarded"].as_u64().unwrap();
+    assert!(cycles > 250_000, "{s}");
+}
+
+#[test]
+fn a_vcd_that_cannot_be_written_leaves_nothing_and_exits_non_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    // A path whose folder is a file: neither the dump nor a temporary file can be created.
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let bad = blocker.join("run.vcd");
+    let o = run_cli(&["simulate", "--cycles", "1000", "--vcd", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains(blocker.to_str().unwrap()),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        2,
+        "no stray files"
+    );
+}
+
 #[test]
 fn simulate_cli_exit_codes_and_json() {
     let hw = concat!(env!("CARGO_MANIFEST_DIR"), "/hw-models/cmos-lfsr.json");
@@ -752,13 +787,6 @@ fn simulate_cli_exit_codes_and_json() {
         vec!["simulate", "--cycles", "100", "--demand", "NaN"],
         vec!["simulate", "--cycles", "100", "--keep", "1.5"],
         vec!["simulate", "--cycles", "100", "--hw", "/nonexistent/x.json"],
-        vec![
-            "simulate",
-            "--cycles",
-            "100000000",
-            "--vcd",
-            "/tmp/never-written.vcd",
-        ],
     ] {
         let o = run_cli(&bad);
         assert_eq!(

@@ -859,7 +859,7 @@ impl Soc {
         }
     }
 
-    /// Stop recording and hand the recorder back.
+    /// Stop recording and hand the recorder back (to [`VcdRecorder::finish`] it).
     pub fn take_trace(&mut self) -> Option<VcdRecorder> {
         match &mut self.supply {
             Supply::Hardware(c) => c.trace.take().map(|b| *b),
@@ -902,6 +902,9 @@ impl Soc {
         if let Supply::Hardware(c) = &mut self.supply {
             let target = c.ratio.coproc_cycles_by(self.ledger.host_cycles);
             c.advance_to(&mut self.ledger, target)?;
+            if let Some(tr) = c.trace.as_mut() {
+                tr.host_at(self.ledger.host_cycles);
+            }
         }
         Ok(())
     }

@@ -1,8 +1,11 @@
 //! VCD waveforms (IEEE 1364 value change dump) of a coprocessor run, for GTKWave.
 //!
 //! A [`VcdRecorder`] is handed to [`crate::chip::coprocessor::Soc::start_trace`]; the coprocessor
-//! then runs cycle by cycle and reports each cycle, each host stall and each bus transfer.
-//! [`VcdRecorder::to_vcd`] writes the dump with `$timescale 1ps`.
+//! then runs cycle by cycle and reports each cycle, each host stall and each bus transfer. The
+//! dump (`$timescale 1ps`) is written to the recorder's sink as the run goes: events are held
+//! only until no later report can precede them (the host promises, at the end of each of its
+//! operations, that nothing it does later happens earlier), so memory stays flat however long
+//! the run; [`VcdRecorder::finish`] writes the tail.
 //!
 //! Signals (module `psoc`): `host_clk`, `cop_clk` (free-running coprocessor clock), `gated`
 //! (the lanes' clock is gated, or with gating off their bits are discarded, because the FIFO
@@ -18,37 +21,10 @@
 //! events (events at one picosecond are merged and only their net change is written).
 
 use crate::chip::clock::ClockRatio;
-use std::fmt::Write as _;
+use std::io::{self, Write};
 
-/// Largest number of coprocessor cycles a recorder keeps (memory bound of a trace).
-pub const MAX_TRACE_CYCLES: u64 = 250_000;
-
-#[derive(Debug, Clone, Copy)]
-struct CopRec {
-    /// 1-based index of the coprocessor cycle.
-    cycle: u64,
-    /// Outputs of the first lanes in this cycle (None when gated: outputs hold).
-    lanes: Option<u8>,
-    /// Words this cycle pushed into the FIFO.
-    pushed: u32,
-    /// The cycle was blocked by a full FIFO.
-    blocked: bool,
-}
-
-/// Records a coprocessor run for a VCD dump.
-#[derive(Debug, Clone)]
-pub struct VcdRecorder {
-    lanes_shown: u32,
-    fifo_depth_words: u64,
-    ratio: ClockRatio,
-    host_hz: f64,
-    cycles: Vec<CopRec>,
-    /// (from, to) host cycles of each stall.
-    stalls: Vec<(u64, u64)>,
-    /// (host cycle, latency cycles) of each transfer (each pops one FIFO word).
-    transfers: Vec<(u64, u64)>,
-    truncated: bool,
-}
+/// Pending events beyond which a coprocessor cycle report writes out what is final.
+const FLUSH_EVENTS: usize = 1 << 14;
 
 /// What happened at one tick.
 #[derive(Debug, Clone, Copy)]
@@ -60,253 +36,300 @@ enum Ev {
     Bus(i64),
 }
 
+/// The order of events at one tick: coprocessor cycles, then stalls, then transfers, each in
+/// the order reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Source {
+    Cycle,
+    Stall,
+    Transfer,
+}
+
+/// Signal values: host_clk, cop_clk, gated, stall, bus count, fifo, lanes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct St {
+    hclk: bool,
+    cclk: bool,
+    gated: bool,
+    stall: bool,
+    bus: i64,
+    fifo: i64,
+    lanes: u8,
+}
+
+/// Records a coprocessor run as a VCD dump written to a sink as the run goes.
+pub struct VcdRecorder {
+    lanes_shown: u32,
+    fifo_bits: u32,
+    ratio: ClockRatio,
+    /// Picoseconds per tick (a tick is T_h / (2·num)).
+    tick_ps: f64,
+    sink: Box<dyn Write + Send>,
+    /// The first write error; later writes are skipped and [`VcdRecorder::finish`] returns it.
+    error: Option<io::Error>,
+    /// Events not yet written: (tick, source, sequence number, event).
+    pending: Vec<(u128, Source, u64, Ev)>,
+    seq: u64,
+    /// Coprocessor cycles reported so far.
+    cycles_seen: u64,
+    /// No host-side report will come before this host cycle.
+    host_floor: u64,
+    st: St,
+    shown: Option<St>,
+    /// Next host / coprocessor half-cycle edge to place.
+    hedge: u128,
+    cedge: u128,
+    last_ps: Option<u64>,
+}
+
+impl std::fmt::Debug for VcdRecorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VcdRecorder")
+            .field("cycles_seen", &self.cycles_seen)
+            .field("pending", &self.pending.len())
+            .finish_non_exhaustive()
+    }
+}
+
 impl VcdRecorder {
     /// A recorder for a coprocessor of `lanes` lanes, FIFO depth `fifo_depth_words`, clock
-    /// ratio `ratio` (f_c/f_h) and host clock `host_hz`.
-    pub fn new(lanes: u64, fifo_depth_words: u64, ratio: ClockRatio, host_hz: f64) -> Self {
-        VcdRecorder {
+    /// ratio `ratio` (f_c/f_h) and host clock `host_hz`, writing to `sink`. The header,
+    /// with `title` as its comment, is written at once.
+    pub fn new(
+        lanes: u64,
+        fifo_depth_words: u64,
+        ratio: ClockRatio,
+        host_hz: f64,
+        title: &str,
+        sink: Box<dyn Write + Send>,
+    ) -> Self {
+        let mut r = VcdRecorder {
             lanes_shown: lanes.min(8) as u32,
-            fifo_depth_words,
+            fifo_bits: (64 - fifo_depth_words.leading_zeros()).max(1),
             ratio,
-            host_hz,
-            cycles: Vec::new(),
-            stalls: Vec::new(),
-            transfers: Vec::new(),
-            truncated: false,
+            tick_ps: 1e12 / (host_hz * 2.0 * ratio.num as f64),
+            sink,
+            error: None,
+            pending: Vec::new(),
+            seq: 0,
+            cycles_seen: 0,
+            host_floor: 0,
+            st: St {
+                hclk: false,
+                cclk: false,
+                gated: false,
+                stall: false,
+                bus: 0,
+                fifo: 0,
+                lanes: 0,
+            },
+            shown: None,
+            hedge: 0,
+            cedge: 0,
+            last_ps: None,
+        };
+        let mut h = String::new();
+        // No $date: the same run must give the same bytes.
+        h += &format!("$comment {} $end\n", title.replace("$end", ""));
+        h += &format!("$version psoc {} $end\n", env!("CARGO_PKG_VERSION"));
+        h += "$timescale 1ps $end\n$scope module psoc $end\n";
+        h += "$var wire 1 ! host_clk $end\n$var wire 1 \" cop_clk $end\n$var wire 1 # gated $end\n";
+        h += "$var wire 1 $ stall $end\n$var wire 1 % bus_valid $end\n";
+        h += &format!(
+            "$var wire {} & fifo_level [{}:0] $end\n",
+            r.fifo_bits,
+            r.fifo_bits - 1
+        );
+        for i in 0..r.lanes_shown {
+            h += &format!("$var wire 1 {} lane{i} $end\n", (b'\'' + i as u8) as char);
         }
+        h += "$upscope $end\n$enddefinitions $end\n";
+        r.write(h.as_bytes());
+        r
     }
 
-    /// Whether the run outgrew [`MAX_TRACE_CYCLES`] and later cycles were not recorded.
-    pub fn truncated(&self) -> bool {
-        self.truncated
+    fn host_t(&self, n: u64) -> u128 {
+        n as u128 * 2 * self.ratio.num as u128
+    }
+
+    fn cop_t(&self, c: u64) -> u128 {
+        c as u128 * 2 * self.ratio.den as u128
+    }
+
+    fn push(&mut self, t: u128, src: Source, ev: Ev) {
+        self.pending.push((t, src, self.seq, ev));
+        self.seq += 1;
     }
 
     /// Coprocessor cycle `cycle` (1-based) ran: lane outputs (None if gated), words pushed,
     /// and whether it was blocked by a full FIFO.
     pub fn coproc_cycle(&mut self, cycle: u64, lanes: Option<u8>, pushed: u32, blocked: bool) {
-        if self.cycles.len() as u64 >= MAX_TRACE_CYCLES {
-            self.truncated = true;
-            return;
+        // Blocked state holds for the whole cycle, from its opening edge.
+        self.push(self.cop_t(cycle - 1), Source::Cycle, Ev::Gated(blocked));
+        if let Some(l) = lanes {
+            self.push(self.cop_t(cycle), Source::Cycle, Ev::Lanes(l));
         }
-        self.cycles.push(CopRec {
-            cycle,
-            lanes,
-            pushed,
-            blocked,
-        });
+        if pushed > 0 {
+            self.push(self.cop_t(cycle), Source::Cycle, Ev::Fifo(pushed as i64));
+        }
+        self.cycles_seen = cycle;
+        if self.pending.len() >= FLUSH_EVENTS {
+            self.write_final();
+        }
     }
 
     /// The host stalled from host cycle `from` to `to`.
     pub fn host_stall(&mut self, from: u64, to: u64) {
-        self.stalls.push((from, to));
+        self.push(self.host_t(from), Source::Stall, Ev::Stall(true));
+        self.push(self.host_t(to), Source::Stall, Ev::Stall(false));
     }
 
     /// A bus transfer began at host cycle `at` and occupies `latency` host cycles.
     pub fn bus_transfer(&mut self, at: u64, latency: u64) {
-        self.transfers.push((at, latency));
+        let t = self.host_t(at);
+        self.push(t, Source::Transfer, Ev::Fifo(-1));
+        self.push(t, Source::Transfer, Ev::Bus(1));
+        let end = if latency == 0 {
+            t + self.ratio.num as u128
+        } else {
+            self.host_t(at + latency)
+        };
+        self.push(end, Source::Transfer, Ev::Bus(-1));
     }
 
-    /// The dump of the run, which lasted `host_cycles` host cycles.
-    pub fn to_vcd(&self, host_cycles: u64, title: &str) -> String {
-        let num = self.ratio.num as u128;
-        let den = self.ratio.den as u128;
-        // Tick = T_h / (2·num): host half-period `num` ticks, coprocessor half-period `den`.
-        let tick_ps = 1e12 / (self.host_hz * 2.0 * num as f64);
-        let host_t = |n: u64| n as u128 * 2 * num;
-        let cop_t = |c: u64| c as u128 * 2 * den;
-        let mut end_tick = host_t(host_cycles);
-        if self.truncated {
-            // Stop where the coprocessor record stops, so no signal runs on without it.
-            if let Some(last) = self.cycles.last() {
-                end_tick = end_tick.min(cop_t(last.cycle));
-            }
-        }
-        let cop_cycles = self.ratio.coproc_cycles_by(host_cycles);
+    /// The host is at host cycle `n`, and nothing it reports later happens before it.
+    pub fn host_at(&mut self, n: u64) {
+        self.host_floor = self.host_floor.max(n);
+        self.write_final();
+    }
 
-        let mut evs: Vec<(u128, Ev)> = Vec::with_capacity(self.cycles.len() * 3);
-        for r in &self.cycles {
-            // Blocked state holds for the whole cycle, from its opening edge.
-            evs.push((cop_t(r.cycle - 1), Ev::Gated(r.blocked)));
-            if let Some(l) = r.lanes {
-                evs.push((cop_t(r.cycle), Ev::Lanes(l)));
-            }
-            if r.pushed > 0 {
-                evs.push((cop_t(r.cycle), Ev::Fifo(r.pushed as i64)));
-            }
-        }
-        for &(a, b) in &self.stalls {
-            evs.push((host_t(a), Ev::Stall(true)));
-            evs.push((host_t(b), Ev::Stall(false)));
-        }
-        for &(at, lat) in &self.transfers {
-            evs.push((host_t(at), Ev::Fifo(-1)));
-            evs.push((host_t(at), Ev::Bus(1)));
-            let end = if lat == 0 {
-                host_t(at) + num
-            } else {
-                host_t(at + lat)
-            };
-            evs.push((end, Ev::Bus(-1)));
-        }
-        evs.sort_by_key(|e| e.0);
+    /// Write out every event that no later report can precede.
+    fn write_final(&mut self) {
+        let limit = self.host_t(self.host_floor).min(self.cop_t(self.cycles_seen));
+        let host_edges = 2 * self.host_floor as u128;
+        let cop_edges = 2 * self.cycles_seen as u128;
+        self.run_until(limit, false, host_edges, cop_edges);
+    }
 
-        let fifo_bits = (64 - self.fifo_depth_words.leading_zeros()).max(1);
-        let mut out = String::new();
-        // Header. No $date: the same run must give the same bytes.
-        let _ = writeln!(out, "$comment {} $end", title.replace("$end", ""));
-        let _ = writeln!(out, "$version psoc {} $end", env!("CARGO_PKG_VERSION"));
-        let _ = writeln!(out, "$timescale 1ps $end");
-        let _ = writeln!(out, "$scope module psoc $end");
-        let _ = writeln!(out, "$var wire 1 ! host_clk $end");
-        let _ = writeln!(out, "$var wire 1 \" cop_clk $end");
-        let _ = writeln!(out, "$var wire 1 # gated $end");
-        let _ = writeln!(out, "$var wire 1 $ stall $end");
-        let _ = writeln!(out, "$var wire 1 % bus_valid $end");
-        let _ = writeln!(
-            out,
-            "$var wire {fifo_bits} & fifo_level [{}:0] $end",
-            fifo_bits - 1
-        );
-        let lane_id = |i: u32| (b'\'' + i as u8) as char;
-        for i in 0..self.lanes_shown {
-            let _ = writeln!(out, "$var wire 1 {} lane{i} $end", lane_id(i));
-        }
-        let _ = writeln!(out, "$upscope $end");
-        let _ = writeln!(out, "$enddefinitions $end");
-
-        // State: host_clk, cop_clk, gated, stall, bus count, fifo, lanes.
-        #[derive(Clone, Copy, PartialEq)]
-        struct St {
-            hclk: bool,
-            cclk: bool,
-            gated: bool,
-            stall: bool,
-            bus: i64,
-            fifo: i64,
-            lanes: u8,
-        }
-        let mut st = St {
-            hclk: false,
-            cclk: false,
-            gated: false,
-            stall: false,
-            bus: 0,
-            fifo: 0,
-            lanes: 0,
-        };
-        let mut shown: Option<St> = None;
-        let mut hedge = 0u128; // next host half-cycle edge index
-        let mut cedge = 0u128;
-        let host_edges = host_cycles as u128 * 2;
-        let cop_edges = cop_cycles as u128 * 2;
+    /// Place clock edges and events at ticks below `limit` (up to and including it when
+    /// `inclusive`), at most `host_edges` host and `cop_edges` coprocessor half-cycle edges.
+    fn run_until(&mut self, limit: u128, inclusive: bool, host_edges: u128, cop_edges: u128) {
+        self.pending.sort_unstable_by_key(|e| (e.0, e.1, e.2));
+        let (num, den) = (self.ratio.num as u128, self.ratio.den as u128);
         let mut i = 0usize;
-        let mut last_ps: Option<u64> = None;
+        let mut out = String::new();
         loop {
-            let th = if hedge < host_edges {
-                Some(hedge * num)
-            } else {
-                None
-            };
-            let tc = if cedge < cop_edges {
-                Some(cedge * den)
-            } else {
-                None
-            };
-            let te = evs.get(i).map(|e| e.0);
+            let th = (self.hedge < host_edges).then(|| self.hedge * num);
+            let tc = (self.cedge < cop_edges).then(|| self.cedge * den);
+            let te = self.pending.get(i).map(|e| e.0);
             let Some(t) = [th, tc, te].into_iter().flatten().min() else {
                 break;
             };
-            if t > end_tick {
+            if t > limit || (!inclusive && t == limit) {
                 break;
             }
-            let ps = (t as f64 * tick_ps).round() as u64;
+            let ps = (t as f64 * self.tick_ps).round() as u64;
             // Emit the state of the previous picosecond group before moving on.
-            if last_ps.is_some_and(|lp| lp != ps) {
-                emit(
-                    &mut out,
-                    last_ps.unwrap(),
-                    &st,
-                    &mut shown,
-                    fifo_bits,
-                    self.lanes_shown,
-                );
+            if let Some(lp) = self.last_ps
+                && lp != ps
+            {
+                self.emit(&mut out, lp);
             }
-            last_ps = Some(ps);
+            self.last_ps = Some(ps);
             if th == Some(t) {
-                st.hclk = hedge.is_multiple_of(2);
-                hedge += 1;
+                self.st.hclk = self.hedge.is_multiple_of(2);
+                self.hedge += 1;
             }
             if tc == Some(t) {
-                st.cclk = cedge.is_multiple_of(2);
-                cedge += 1;
+                self.st.cclk = self.cedge.is_multiple_of(2);
+                self.cedge += 1;
             }
-            while i < evs.len() && evs[i].0 == t {
-                match evs[i].1 {
-                    Ev::Lanes(l) => st.lanes = l,
-                    Ev::Fifo(d) => st.fifo += d,
-                    Ev::Gated(g) => st.gated = g,
-                    Ev::Stall(s) => st.stall = s,
-                    Ev::Bus(d) => st.bus += d,
+            while i < self.pending.len() && self.pending[i].0 == t {
+                match self.pending[i].3 {
+                    Ev::Lanes(l) => self.st.lanes = l,
+                    Ev::Fifo(d) => self.st.fifo += d,
+                    Ev::Gated(g) => self.st.gated = g,
+                    Ev::Stall(s) => self.st.stall = s,
+                    Ev::Bus(d) => self.st.bus += d,
                 }
                 i += 1;
             }
         }
-        if let Some(lp) = last_ps {
-            emit(&mut out, lp, &st, &mut shown, fifo_bits, self.lanes_shown);
-        }
-        let end_ps = (end_tick as f64 * tick_ps).round() as u64;
-        if last_ps.is_none_or(|lp| end_ps > lp) {
-            let _ = writeln!(out, "#{end_ps}");
-        }
+        self.pending.drain(..i);
+        self.write(out.as_bytes());
+    }
 
-        fn emit(
-            out: &mut String,
-            ps: u64,
-            st: &St,
-            shown: &mut Option<St>,
-            fifo_bits: u32,
-            lanes_shown: u32,
-        ) {
-            let b = |v: bool| if v { '1' } else { '0' };
-            let first = shown.is_none();
-            let prev = shown.unwrap_or(*st);
-            if !first && prev == *st {
-                return;
-            }
-            let _ = writeln!(out, "#{ps}");
-            if first {
-                let _ = writeln!(out, "$dumpvars");
-            }
-            if first || prev.hclk != st.hclk {
-                let _ = writeln!(out, "{}!", b(st.hclk));
-            }
-            if first || prev.cclk != st.cclk {
-                let _ = writeln!(out, "{}\"", b(st.cclk));
-            }
-            if first || prev.gated != st.gated {
-                let _ = writeln!(out, "{}#", b(st.gated));
-            }
-            if first || prev.stall != st.stall {
-                let _ = writeln!(out, "{}$", b(st.stall));
-            }
-            if first || (prev.bus > 0) != (st.bus > 0) {
-                let _ = writeln!(out, "{}%", b(st.bus > 0));
-            }
-            if first || prev.fifo != st.fifo {
-                let v = st.fifo.max(0) as u64;
-                let _ = writeln!(out, "b{:0w$b} &", v, w = fifo_bits as usize);
-            }
-            for l in 0..lanes_shown {
-                let bit = |x: u8| (x >> l) & 1 == 1;
-                if first || bit(prev.lanes) != bit(st.lanes) {
-                    let _ = writeln!(out, "{}{}", b(bit(st.lanes)), (b'\'' + l as u8) as char);
-                }
-            }
-            if first {
-                let _ = writeln!(out, "$end");
-            }
-            *shown = Some(*st);
+    /// Write the state at picosecond `ps` if it changed since the last write.
+    fn emit(&mut self, out: &mut String, ps: u64) {
+        use std::fmt::Write as _;
+        let st = self.st;
+        let b = |v: bool| if v { '1' } else { '0' };
+        let first = self.shown.is_none();
+        let prev = self.shown.unwrap_or(st);
+        if !first && prev == st {
+            return;
         }
-        out
+        let _ = writeln!(out, "#{ps}");
+        if first {
+            let _ = writeln!(out, "$dumpvars");
+        }
+        if first || prev.hclk != st.hclk {
+            let _ = writeln!(out, "{}!", b(st.hclk));
+        }
+        if first || prev.cclk != st.cclk {
+            let _ = writeln!(out, "{}\"", b(st.cclk));
+        }
+        if first || prev.gated != st.gated {
+            let _ = writeln!(out, "{}#", b(st.gated));
+        }
+        if first || prev.stall != st.stall {
+            let _ = writeln!(out, "{}$", b(st.stall));
+        }
+        if first || (prev.bus > 0) != (st.bus > 0) {
+            let _ = writeln!(out, "{}%", b(st.bus > 0));
+        }
+        if first || prev.fifo != st.fifo {
+            let v = st.fifo.max(0) as u64;
+            let _ = writeln!(out, "b{:0w$b} &", v, w = self.fifo_bits as usize);
+        }
+        for l in 0..self.lanes_shown {
+            let bit = |x: u8| (x >> l) & 1 == 1;
+            if first || bit(prev.lanes) != bit(st.lanes) {
+                let _ = writeln!(out, "{}{}", b(bit(st.lanes)), (b'\'' + l as u8) as char);
+            }
+        }
+        if first {
+            let _ = writeln!(out, "$end");
+        }
+        self.shown = Some(st);
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        if self.error.is_none()
+            && let Err(e) = self.sink.write_all(bytes)
+        {
+            self.error = Some(e);
+        }
+    }
+
+    /// End the dump of a run that lasted `host_cycles` host cycles: write what remains and the
+    /// closing time stamp, flush the sink, and report the first write error, if any.
+    pub fn finish(mut self, host_cycles: u64) -> io::Result<()> {
+        let end_tick = self.host_t(host_cycles);
+        let cop_edges = 2 * self.ratio.coproc_cycles_by(host_cycles) as u128;
+        self.run_until(end_tick, true, 2 * host_cycles as u128, cop_edges);
+        let mut tail = String::new();
+        if let Some(lp) = self.last_ps {
+            self.emit(&mut tail, lp);
+        }
+        let end_ps = (end_tick as f64 * self.tick_ps).round() as u64;
+        if self.last_ps.is_none_or(|lp| end_ps > lp) {
+            tail += &format!("#{end_ps}\n");
+        }
+        self.write(tail.as_bytes());
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        self.sink.flush()
     }
 }

@@ -1,7 +1,7 @@
 //! `psoc simulate`: run the coprocessor against a synthetic host demand and print the ledger.
 
 use crate::chip::coprocessor::Soc;
-use crate::chip::vcd::{MAX_TRACE_CYCLES, VcdRecorder};
+use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
 use crate::report;
@@ -30,8 +30,8 @@ pub struct Args {
     /// soon as a word's worth is due. Range [0, 1e4].
     #[arg(long, value_name = "BITS_PER_HOST_CYCLE", default_value_t = DEFAULT_DEMAND)]
     pub demand: f64,
-    /// Write a VCD waveform (IEEE 1364, GTKWave) of the run to this file (at most
-    /// 250,000 coprocessor cycles: a waveform is for looking at, and the dump is built in memory).
+    /// Write a VCD waveform (IEEE 1364, GTKWave) of the run to this file, streamed as the run
+    /// goes (memory stays flat; the file appears complete or not at all).
     #[arg(long, value_name = "FILE")]
     pub vcd: Option<PathBuf>,
     /// Print JSON instead of tables.
@@ -84,39 +84,38 @@ pub fn run(a: &Args) -> Result<()> {
     let (model, _text, origin) = HwModel::load_or_default(a.hw.as_deref())?;
     let mut soc = Soc::new(&model, a.keep, a.seed).map_err(|e| e.context(&origin))?;
     let chunk = soc.coprocessor().map_or(64, |c| c.word_bits());
+    let mut vcd_file = None;
     if a.vcd.is_some() {
         let c = soc.coprocessor().ok_or_else(|| {
             Error::bad_input(format!(
                 "--vcd: {origin} is kind `software`; there is no coprocessor to trace"
             ))
         })?;
-        let cop_cycles = c.clock_ratio().coproc_cycles_by(a.cycles);
-        if cop_cycles > MAX_TRACE_CYCLES {
-            return Err(Error::bad_input(format!(
-                "--cycles: value {} is {cop_cycles} coprocessor cycles, too long to trace with --vcd; valid: at most {MAX_TRACE_CYCLES} coprocessor cycles (≤ {} host cycles for {origin})",
-                a.cycles,
-                c.clock_ratio().host_cycle_of(MAX_TRACE_CYCLES) - 1
-            )));
-        }
-        let rec = VcdRecorder::new(c.lanes(), c.depth_words(), c.clock_ratio(), model.host.clock_hz);
-        soc.start_trace(rec)?;
-    }
-    drive(&mut soc, a.cycles, a.demand, chunk)?;
-    if let Some(path) = &a.vcd {
-        let rec = soc
-            .take_trace()
-            .ok_or_else(|| Error::internal("VCD recorder lost"))?;
-        if rec.truncated() {
-            eprintln!(
-                "warning: {}: stalls and bus waits lengthened the run beyond {MAX_TRACE_CYCLES} coprocessor cycles; the waveform stops there",
-                path.display()
-            );
-        }
+        let path = a.vcd.as_ref().expect("checked above");
         let title = format!(
             "psoc simulate: {} ({origin}), {} host compute cycles, demand {} bits/cycle, seed {}",
             model.name, a.cycles, a.demand, a.seed
         );
-        report::write_atomic(path, rec.to_vcd(soc.host_cycles(), &title).as_bytes())?;
+        let file = report::AtomicFile::create(path)?;
+        let rec = VcdRecorder::new(
+            c.lanes(),
+            c.depth_words(),
+            c.clock_ratio(),
+            model.host.clock_hz,
+            &title,
+            Box::new(file.writer()?),
+        );
+        vcd_file = Some(file);
+        soc.start_trace(rec)?;
+    }
+    drive(&mut soc, a.cycles, a.demand, chunk)?;
+    if let Some(file) = vcd_file {
+        let rec = soc
+            .take_trace()
+            .ok_or_else(|| Error::internal("VCD recorder lost"))?;
+        rec.finish(soc.host_cycles())
+            .map_err(|e| Error::io_write(file.path(), e))?;
+        file.commit()?;
     }
     let led = soc.ledger();
     if a.json {

@@ -40,6 +40,72 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// A file written in pieces that appears at its path only when complete: it is written to a
+/// temporary file in the same folder and renamed over the path by [`AtomicFile::commit`]. If
+/// dropped without a commit (an error on the way), the temporary file is removed.
+#[derive(Debug)]
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    file: std::fs::File,
+    committed: bool,
+}
+
+impl AtomicFile {
+    /// Start writing the file that will replace `path` (its folder is created if missing).
+    pub fn create(path: &Path) -> Result<AtomicFile> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io_write(&dir, e))?;
+        let name = path
+            .file_name()
+            .ok_or_else(|| Error::bad_input(format!("{}: not a file path", path.display())))?
+            .to_string_lossy()
+            .into_owned();
+        let tmp = dir.join(format!(
+            ".{name}.tmp-{}-{}",
+            std::process::id(),
+            TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        let file = std::fs::File::create(&tmp).map_err(|e| Error::io_write(&tmp, e))?;
+        Ok(AtomicFile {
+            path: path.to_path_buf(),
+            tmp,
+            file,
+            committed: false,
+        })
+    }
+
+    /// The final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// A buffered writer into the temporary file (flush it before [`AtomicFile::commit`]).
+    pub fn writer(&self) -> Result<std::io::BufWriter<std::fs::File>> {
+        let f = self.file.try_clone().map_err(|e| Error::io_write(&self.tmp, e))?;
+        Ok(std::io::BufWriter::with_capacity(1 << 16, f))
+    }
+
+    /// Flush to disk and rename over the final path.
+    pub fn commit(mut self) -> Result<()> {
+        self.file.sync_all().map_err(|e| Error::io_write(&self.path, e))?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io_write(&self.path, e))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 /// Serialise `value` as pretty JSON (with a final newline) and write it atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let mut s = serde_json::to_string_pretty(value)

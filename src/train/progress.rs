@@ -55,13 +55,17 @@ impl Progress {
 
     /// Write the file.
     pub fn write(&self) -> Result<()> {
-        let mut w = csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(Vec::new());
+        let mut w = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(Vec::new());
         let io = |e: csv::Error| Error::internal(format!("{}: {e}", self.path.display()));
         w.write_record(&self.header).map_err(io)?;
         for r in &self.rows {
             w.write_record(r.iter().map(|v| fmt_value(*v))).map_err(io)?;
         }
-        let bytes = w.into_inner().map_err(|e| Error::internal(format!("{}: {e}", self.path.display())))?;
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Error::internal(format!("{}: {e}", self.path.display())))?;
         write_atomic(&self.path, &bytes)
     }
 
@@ -112,7 +116,10 @@ pub fn check_header(path: &Path, found: &[String], want: &[&str]) -> Result<()> 
 /// column and every value must be a number (`nan` allowed).
 pub fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let file = std::fs::File::open(path).map_err(|e| Error::io_read(path, e))?;
-    let mut r = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(file);
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(file);
     let bad = |e: csv::Error| Error::bad_input(format!("{}: {e}", path.display()));
     let header: Vec<String> = r.headers().map_err(bad)?.iter().map(String::from).collect();
     let mut rows = Vec::new();
@@ -132,7 +139,12 @@ pub fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
             .enumerate()
             .map(|(j, x)| {
                 x.parse::<f64>().map_err(|e| {
-                    Error::bad_input(format!("{}: row {}, column `{}`: `{x}`: {e}", path.display(), i + 1, header[j]))
+                    Error::bad_input(format!(
+                        "{}: row {}, column `{}`: `{x}`: {e}",
+                        path.display(),
+                        i + 1,
+                        header[j]
+                    ))
                 })
             })
             .collect::<Result<Vec<f64>>>()?;

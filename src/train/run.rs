@@ -49,11 +49,11 @@ use crate::rl::ddpg::{Ddpg, UpdateStats, check_all_finite, scale_action, weight_
 use crate::rl::ou::OuNoise;
 use crate::rl::replay::{Batch, ReplayPool};
 use crate::rl::trpo::{Samples, Trpo, gae};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use sha2::{Digest, Sha256};
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -149,9 +149,10 @@ impl Reporter {
 
     fn new_bar(label: &str) -> ProgressBar {
         let bar = ProgressBar::hidden();
-        let style = ProgressStyle::with_template("{prefix}[{bar:30}] epoch {pos}/{len} {msg} ({elapsed}, eta {eta})")
-            .expect("valid template")
-            .progress_chars("#>-");
+        let style =
+            ProgressStyle::with_template("{prefix}[{bar:30}] epoch {pos}/{len} {msg} ({elapsed}, eta {eta})")
+                .expect("valid template")
+                .progress_chars("#>-");
         bar.set_style(style);
         if !label.is_empty() {
             bar.set_prefix(format!("[{label}] "));
@@ -329,7 +330,11 @@ pub fn resume(out: &Path, rep: &Reporter) -> Result<RunSummary> {
 /// Run several jobs (config, output folder) on `jobs` threads. Each run is independent
 /// and deterministic, so the results do not depend on `jobs` or on scheduling.
 /// Parallel runs share one group of bars on a terminal, unless `plain`.
-pub fn run_many(runs: Vec<(TrainConfig, PathBuf, bool)>, jobs: usize, plain: bool) -> Vec<Result<RunSummary>> {
+pub fn run_many(
+    runs: Vec<(TrainConfig, PathBuf, bool)>,
+    jobs: usize,
+    plain: bool,
+) -> Vec<Result<RunSummary>> {
     let n = runs.len();
     let group = (!plain && std::io::stderr().is_terminal()).then(MultiProgress::new);
     let queue = std::sync::Mutex::new(
@@ -346,7 +351,11 @@ pub fn run_many(runs: Vec<(TrainConfig, PathBuf, bool)>, jobs: usize, plain: boo
                     let Some((i, (cfg, out, resume_it))) = queue.lock().unwrap().pop_front() else {
                         break;
                     };
-                    let label = if multi { format!("seed {}", cfg.seed) } else { String::new() };
+                    let label = if multi {
+                        format!("seed {}", cfg.seed)
+                    } else {
+                        String::new()
+                    };
                     let rep = match &group {
                         Some(g) => Reporter::in_group(&label, g),
                         None => Reporter::auto(&label, true),
