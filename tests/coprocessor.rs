@@ -761,7 +761,7 @@ fn a_vcd_that_cannot_be_written_leaves_nothing_and_exits_non_zero() {
     assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),
-        2,
+        1,
         "no stray files"
     );
 }
