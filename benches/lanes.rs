@@ -6,6 +6,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use psoc::chip::factory::build_bank;
 use psoc::hw::{EvalMode, GenKind, HwModel, LfsrParams};
 use psoc::rng::bernoulli::{BernoulliWords, UniformWords};
+use rand::{RngExt, SeedableRng};
 use std::hint::black_box;
 
 /// Words per iteration of the throughput benches: 32 KiB, stays in L1/L2.
@@ -79,6 +80,17 @@ fn lane_banks(c: &mut Criterion) {
     g.bench_function("normal_stream", |b| {
         b.iter(|| {
             normals.fill(&mut zbuf);
+            black_box(&zbuf);
+        })
+    });
+    // The crate's well-kept alternative, for the comparison in docs/PERFORMANCE.md:
+    // rand_distr's StandardNormal (also a ziggurat) on xoshiro256++, one draw at a time.
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    g.bench_function("rand_distr_standard_normal", |b| {
+        b.iter(|| {
+            for z in zbuf.iter_mut() {
+                *z = rng.sample(rand_distr::StandardNormal);
+            }
             black_box(&zbuf);
         })
     });

@@ -1,8 +1,14 @@
-//! Physics of one PCMOS probabilistic switch (DESIGN §3).
+//! The physics leaf: the laws a PCMOS switch obeys and the normal distribution they need
+//! (DESIGN §3). Pure functions of numbers, used by the hardware format's validation and by the
+//! chip alike.
 //!
 //! A switch is an inverter-like gate whose output node carries Gaussian thermal noise of RMS
 //! σ (volts), read against the threshold Vdd/2. It is correct with probability
 //! p = Φ(Vdd / (2σ)); its switched capacitance C draws C·Vdd² per charging event.
+//!
+//! Φ, Φ⁻¹ and erfc are our own rather than statrs': statrs' `erfc_inv` is good to about
+//! 1e-11 relative, these to about 1e-15 against 20-digit mpmath references (the test
+//! `erfc_and_phi_inv_are_accurate`), which the Vdd ↔ p round trips of the format need.
 
 use statrs::function::erf::erfc_inv;
 

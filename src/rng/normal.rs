@@ -12,6 +12,10 @@
 //! Streams from one seed: candidate words come from [`crate::rng::bernoulli::UniformWords`]
 //! (`seed`); the finishing pass uses xoshiro256++ `seed_from_u64(seed)` advanced by 8 jumps
 //! of 2^128, a stream disjoint from the 8 lock-step streams.
+//!
+//! Kept rather than `rand_distr::StandardNormal` (also a ziggurat): batched over the eight
+//! lock-step streams it draws 610 M samples/s against rand_distr's 366 M/s, one at a time on
+//! xoshiro256++ (`cargo bench --bench lanes -- normal`, 2026-12-16, docs/PERFORMANCE.md).
 
 use crate::rng::bernoulli::UniformWords;
 use rand::{Rng, SeedableRng};
