@@ -1,10 +1,9 @@
 //! psoc — a hardware-oriented simulator of a probabilistic system-on-a-chip (PSOC): arrays of
 //! PCMOS probabilistic switches serving dropout-mask bitstreams to a fixed-point MLP host.
 //!
-//! The modules are rooms for the layers of the design. Dependencies run one way, down this
-//! list (written once, in `docs/architecture.md`, and kept by `tests/architecture.rs`):
-//! `cli` → `train` → `rl` → `epp` → `host` → `nn` → `env` → `quality` → `mask` → `chip` → `hw`
-//! → `rng` → `physics`, with `report` and `error` leaves that anyone may use.
+//! The modules are rooms for the layers of the design. Dependencies run one way, down the order
+//! written in `docs/architecture.md` (kept by `tests/architecture.rs`); start there for the map
+//! of the rooms and the flow of data.
 
 pub mod chip;
 pub mod cli;
