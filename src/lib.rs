@@ -19,6 +19,7 @@ pub mod quality;
 pub mod report;
 pub mod rl;
 pub mod rng;
+pub mod sweep;
 pub mod train;
 
 pub use error::{Error, ErrorKind, Result};

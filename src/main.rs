@@ -30,6 +30,8 @@ enum Cmd {
     Host(cli::host::Args),
     /// Train DDPG or TRPO with dropout masks from ideal, hardware or recorded sources.
     Train(Box<cli::train::Args>),
+    /// Grids of training runs: plan, run (here or as a Slurm array), status, report.
+    Sweep(cli::sweep::Args),
 }
 
 fn main() {
@@ -42,6 +44,7 @@ fn main() {
         Cmd::Masks(a) => cli::masks::run(a),
         Cmd::Host(a) => cli::host::run(a),
         Cmd::Train(a) => cli::train::run(a),
+        Cmd::Sweep(a) => cli::sweep::run(a),
     };
     if let Err(e) = res {
         eprintln!("error: {e}");

@@ -201,6 +201,30 @@ impl Ledger {
             .sum()
     }
 
+    /// Whether an entry is a cost of the mask bits rather than of the host's own work: the
+    /// software RNG, stalls and bus waits on the host side, and everything on the coprocessor
+    /// and bus side. What is left (compute, MACs, memory) is the workload's own cost.
+    pub fn is_mask_cost(e: Entry) -> bool {
+        !matches!(e, Entry::HostCompute | Entry::HostMac | Entry::HostMemory)
+    }
+
+    /// Energy spent on mask bits, J (entries of [`Ledger::is_mask_cost`]).
+    pub fn mask_energy_j(&self) -> f64 {
+        Entry::ALL
+            .iter()
+            .filter(|&&e| Self::is_mask_cost(e))
+            .map(|&e| self.get(e).energy_j)
+            .sum()
+    }
+
+    /// Host time spent on mask bits, s: software-RNG, stall and bus-wait host cycles.
+    pub fn mask_time_s(&self) -> f64 {
+        let c = self.get(Entry::HostSoftwareRng).count
+            + self.get(Entry::HostStall).count
+            + self.get(Entry::HostBusWait).count;
+        c as f64 * self.host_period_s
+    }
+
     /// Elapsed time, s.
     pub fn time_s(&self) -> f64 {
         self.host_cycles as f64 * self.host_period_s

@@ -7,4 +7,5 @@ pub mod host;
 pub mod hw;
 pub mod masks;
 pub mod simulate;
+pub mod sweep;
 pub mod train;

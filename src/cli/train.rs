@@ -21,10 +21,11 @@ pub struct Args {
     #[arg(long, value_name = "DIR", required_unless_present_any = ["resume", "compare"])]
     pub out: Option<PathBuf>,
     /// Compare finished runs instead of training: LABEL=DIR[,DIR…], where each DIR holds
-    /// progress.csv or seed-S/ folders; repeat per setting. Prints a Markdown table; see --svg, --column.
+    /// progress.csv or seed-S/ folders; repeat per setting; the first is the control of the
+    /// Welch tests. Prints the report table of `psoc sweep report`; see --svg, --column.
     #[arg(long, value_name = "LABEL=DIR")]
     pub compare: Vec<String>,
-    /// With --compare: write the mean ± std learning curves to this SVG file.
+    /// With --compare: write the learning curves (mean, 95% band over seeds) to this SVG file.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
     /// With --compare: the progress.csv column to compare. Default AverageReturn.
@@ -373,7 +374,7 @@ fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<(
 }
 
 fn compare(a: &Args) -> Result<()> {
-    use crate::train::curves::{self, Group};
+    use crate::sweep::report::{self, Setting};
     let mut groups = Vec::new();
     for c in &a.compare {
         let (label, dir) = c
@@ -400,15 +401,18 @@ fn compare(a: &Args) -> Result<()> {
             found.sort();
             runs.extend(found);
         }
-        groups.push(Group {
+        groups.push(Setting {
             label: label.to_string(),
             runs,
+            unfinished: 0,
         });
     }
-    print!("{}", curves::table(&groups, &a.column, a.last.max(1))?);
+    // The first setting is the control of the tests.
+    let r = report::analyze(&groups, Some(0), &a.column, a.last.max(1))?;
+    print!("{}", r.markdown());
     if let Some(p) = &a.svg {
-        let c = curves::curves(&groups, &a.column)?;
-        let svg = curves::svg(&c, &format!("{} (mean ± std over seeds)", a.column), &a.column)?;
+        let y = format!("{} (mean, 95% band over seeds)", a.column);
+        let svg = report::curves_svg(&r.curves, &a.column, &y, false)?;
         crate::report::write_atomic(p, svg.as_bytes())?;
     }
     Ok(())

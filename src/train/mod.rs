@@ -4,14 +4,13 @@
 //! * [`run`]: one run from its settings to its folder (`config.json`, `progress.csv`,
 //!   checkpoints), epochs, exact resume, divergence stop, parallel seeds;
 //! * [`acting`]: the acting path (mask source, fixed-point or float actor, ledger);
-//! * [`progress`]: progress.csv; [`curves`]: comparing finished runs (`train --compare`).
+//! * [`progress`]: progress.csv, written and read with the csv crate.
 //!
 //! Offers the CLI runs to start, resume and compare. Depends on `rl`, `host`, `nn`, `env`,
 //! `mask` and `chip`.
 
 pub mod acting;
 pub mod config;
-pub mod curves;
 pub mod progress;
 pub mod run;
 

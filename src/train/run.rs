@@ -287,15 +287,25 @@ pub const TRPO_COLUMNS: [&str; 25] = [
     "HostSaturations",
 ];
 
-fn columns(algo: Algo) -> Vec<&'static str> {
+/// The acting path's mask-bit share of `acting_energy_j` and `acting_time_s`
+/// ([`crate::chip::Ledger::mask_energy_j`], [`crate::chip::Ledger::mask_time_s`]).
+pub const MASK_COLUMNS: [&str; 2] = ["acting_mask_energy_j", "acting_mask_time_s"];
+
+/// Every column of a run's progress.csv, in order.
+pub fn columns(algo: Algo) -> Vec<&'static str> {
     match algo {
         Algo::Ddpg => {
             let mut c = DDPG_COLUMNS.to_vec();
             c.push("acting_stall_fraction");
             c.push("HostSaturations");
+            c.extend(MASK_COLUMNS);
             c
         }
-        Algo::Trpo => TRPO_COLUMNS.to_vec(),
+        Algo::Trpo => {
+            let mut c = TRPO_COLUMNS.to_vec();
+            c.extend(MASK_COLUMNS);
+            c
+        }
     }
 }
 
@@ -309,12 +319,36 @@ pub fn start(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary
             out.display()
         )));
     }
+    start_in(cfg, out, rep)
+}
+
+/// Start `cfg` afresh in `out`, replacing whatever partial start is there (a planned
+/// `config.json`, or a start killed before its first checkpoint).
+fn start_in(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary> {
     std::fs::create_dir_all(out).map_err(|e| Error::io_write(out, e))?;
     let mut run = Run::new(cfg.clone(), out, None)?;
     run.write_config()?;
     run.progress.write()?;
     run.checkpoint()?;
     run.go(rep)
+}
+
+/// Run `cfg` in `out` to its end: from its checkpoint when it has one (the settings there
+/// must be `cfg`), else from the start. What `psoc sweep run` calls for each run.
+pub fn start_or_resume(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary> {
+    if !out.join("checkpoint.bin").exists() {
+        return start_in(cfg, out, rep);
+    }
+    let cpath = out.join("config.json");
+    let text = std::fs::read_to_string(&cpath).map_err(|e| Error::io_read(&cpath, e))?;
+    let have = TrainConfig::resolve(Some((&text, &cpath.display().to_string())), &[])?;
+    if have != *cfg {
+        return Err(Error::bad_input(format!(
+            "{}: holds a run with other settings than the one planned for this folder",
+            out.display()
+        )));
+    }
+    resume(out, rep)
 }
 
 /// Continue the run in `out` from its last checkpoint.
@@ -815,6 +849,8 @@ impl Run {
             ledger.time_s(),
             ledger.stall_fraction(),
             sat as f64,
+            ledger.mask_energy_j(),
+            ledger.mask_time_s(),
         ])
     }
 
@@ -978,6 +1014,8 @@ impl Run {
             ledger.time_s(),
             ledger.stall_fraction(),
             sat as f64,
+            ledger.mask_energy_j(),
+            ledger.mask_time_s(),
         ])
     }
 }

@@ -1,0 +1,240 @@
+//! Running a planned sweep (`psoc sweep run`): every run that is not finished, N at a time,
+//! each under its lock, each from its checkpoint when it has one, and the state of each run
+//! as the files in its folder tell it (`psoc sweep status`).
+//!
+//! A run folder's state: `done.json` (finished: epochs, env steps, final return), or
+//! `failed.json` (the error that stopped it), or a live `run.lock` (running), else pending
+//! (with the epochs its progress.csv holds, kept by its checkpoint).
+
+use super::lock::{self, Attempt, Owner};
+use super::plan::{Plan, Run};
+use crate::error::{Error, Result};
+use crate::report::write_json;
+use crate::train::{self, Reporter};
+use serde::Serialize;
+use serde_json::json;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// Marker of a finished run.
+pub const DONE_FILE: &str = "done.json";
+/// Marker of a failed run (its error).
+pub const FAILED_FILE: &str = "failed.json";
+
+/// What the files of a run folder say.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "state", rename_all = "lowercase")]
+pub enum State {
+    Pending,
+    Running { host: String, pid: u32 },
+    Done,
+    Failed { error: String },
+}
+
+impl State {
+    /// `pending`, `running`, `done` or `failed`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            State::Pending => "pending",
+            State::Running { .. } => "running",
+            State::Done => "done",
+            State::Failed { .. } => "failed",
+        }
+    }
+}
+
+/// Epochs in a run folder's progress.csv (0 when it has none).
+pub fn epochs_done(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("progress.csv"))
+        .map(|t| t.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+/// The state of the run in folder `dir`.
+pub fn state(dir: &Path) -> State {
+    if dir.join(DONE_FILE).exists() {
+        return State::Done;
+    }
+    if let Some(Some(o)) = lock::owner(&dir.join(lock::LOCK_FILE))
+        && o.alive()
+    {
+        return State::Running {
+            host: o.host,
+            pid: o.pid,
+        };
+    }
+    if let Ok(t) = std::fs::read_to_string(dir.join(FAILED_FILE)) {
+        let error = serde_json::from_str::<serde_json::Value>(&t)
+            .ok()
+            .and_then(|v| v["error"].as_str().map(String::from))
+            .unwrap_or_else(|| "(unreadable failed.json)".into());
+        return State::Failed { error };
+    }
+    State::Pending
+}
+
+/// Options of `psoc sweep run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Runs at a time (threads).
+    pub jobs: usize,
+    /// Only these run indices (all when `None`).
+    pub only: Option<Vec<usize>>,
+    /// Run failed runs again (else they are skipped).
+    pub retry_failed: bool,
+    /// Plain lines instead of progress bars.
+    pub plain: bool,
+}
+
+/// What one `sweep run` did.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct Outcome {
+    /// Runs this call finished.
+    pub finished: Vec<usize>,
+    /// Runs this call tried and that failed (with their errors in their folders).
+    pub failed: Vec<usize>,
+    /// Runs skipped: already done, failed before, or running elsewhere.
+    pub skipped: Vec<usize>,
+}
+
+fn run_one(plan: &Plan, r: &Run, opt: &RunOptions, rep: &Reporter) -> Result<Option<bool>> {
+    let dir = plan.run_dir(r);
+    let l = match lock::try_lock(&dir)? {
+        Attempt::Taken(l) => l,
+        Attempt::Busy(Owner { host, pid, .. }) => {
+            if !rep.quiet {
+                eprintln!("run {}: running elsewhere ({host}, pid {pid}); skipped", r.index);
+            }
+            return Ok(None);
+        }
+    };
+    // Decide under the lock: another runner may have finished or failed it meanwhile.
+    match state(&dir) {
+        State::Done => return Ok(None),
+        State::Failed { .. } if !opt.retry_failed => return Ok(None),
+        _ => {}
+    }
+    let _ = std::fs::remove_file(dir.join(FAILED_FILE));
+    let res = train::start_or_resume(&r.config, &dir, rep);
+    let ok = match res {
+        Ok(s) => {
+            write_json(
+                &dir.join(DONE_FILE),
+                &json!({ "epochs": s.epochs, "env_steps": s.env_steps, "final_return": s.final_return }),
+            )?;
+            true
+        }
+        Err(e) => {
+            write_json(
+                &dir.join(FAILED_FILE),
+                &json!({ "error": e.message, "exit_code": e.exit_code(), "epochs_done": epochs_done(&dir) }),
+            )?;
+            if !rep.quiet {
+                eprintln!(
+                    "run {} failed: {}",
+                    r.index,
+                    e.message.lines().next().unwrap_or("")
+                );
+            }
+            false
+        }
+    };
+    drop(l);
+    Ok(Some(ok))
+}
+
+/// Run the runs of `plan` that are not finished, `opt.jobs` at a time. Each run's result is
+/// the same whatever the number of jobs or runners, since every run is deterministic and runs
+/// once.
+pub fn run(plan: &Plan, opt: &RunOptions) -> Result<Outcome> {
+    if let Some(only) = &opt.only
+        && let Some(&bad) = only.iter().find(|&&i| i >= plan.runs.len())
+    {
+        return Err(Error::out_of_range(
+            "--only",
+            bad,
+            &format!("[0, {}]", plan.runs.len() - 1),
+        ));
+    }
+    let mut queue = std::collections::VecDeque::new();
+    let mut out = Outcome::default();
+    for r in &plan.runs {
+        if opt.only.as_ref().is_some_and(|o| !o.contains(&r.index)) {
+            continue;
+        }
+        match state(&plan.run_dir(r)) {
+            State::Done | State::Running { .. } => out.skipped.push(r.index),
+            State::Failed { .. } if !opt.retry_failed => out.skipped.push(r.index),
+            _ => queue.push_back(r),
+        }
+    }
+    let tty = !opt.plain && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let group = tty.then(indicatif::MultiProgress::new);
+    let queue = Mutex::new(queue);
+    let result = Mutex::new((out, None::<Error>));
+    std::thread::scope(|s| {
+        for _ in 0..opt.jobs.max(1) {
+            s.spawn(|| {
+                loop {
+                    let Some(r) = queue.lock().unwrap().pop_front() else {
+                        break;
+                    };
+                    let label = format!("run {}", r.index);
+                    let rep = match &group {
+                        Some(g) => Reporter::in_group(&label, g),
+                        None => Reporter::plain(&label),
+                    };
+                    let res = run_one(plan, r, opt, &rep);
+                    let mut g = result.lock().unwrap();
+                    match res {
+                        Ok(Some(true)) => g.0.finished.push(r.index),
+                        Ok(Some(false)) => g.0.failed.push(r.index),
+                        Ok(None) => g.0.skipped.push(r.index),
+                        // Only the sweep's own bookkeeping fails here (a marker that cannot be
+                        // written): stop taking runs.
+                        Err(e) => {
+                            g.1.get_or_insert(e);
+                            queue.lock().unwrap().clear();
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let (mut out, err) = result.into_inner().unwrap();
+    if let Some(e) = err {
+        return Err(e);
+    }
+    out.finished.sort_unstable();
+    out.failed.sort_unstable();
+    out.skipped.sort_unstable();
+    Ok(out)
+}
+
+/// One line of `psoc sweep status`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunStatus {
+    pub index: usize,
+    pub folder: String,
+    #[serde(flatten)]
+    pub state: State,
+    pub epochs_done: usize,
+    pub epochs: usize,
+}
+
+/// The state of every run of `plan`.
+pub fn status(plan: &Plan) -> Vec<RunStatus> {
+    plan.runs
+        .iter()
+        .map(|r| {
+            let dir = plan.run_dir(r);
+            RunStatus {
+                index: r.index,
+                folder: r.folder.clone(),
+                state: state(&dir),
+                epochs_done: epochs_done(&dir),
+                epochs: r.config.epochs,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,21 @@
+//! Experiment sweeps (`docs/sweeps.md`): one grid file, its runs planned into a folder, run
+//! here N at a time or as a Slurm job array, and one report with confidence intervals.
+//!
+//! * [`grid`]: the `psoc-sweep/1` grid file and its expansion into checked runs;
+//! * [`plan`]: the planned folder (`sweep.json`, `runs.csv`, one folder per run);
+//! * [`lock`]: one runner per run, and dead owners' locks broken;
+//! * [`exec`]: running the unfinished runs and reading each run's state;
+//! * [`slurm`]: the job-array script and its submission;
+//! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
+//! * [`stats`]: Student-t intervals, Welch's test, Holm's correction, detectable differences.
+//!
+//! Offers the CLI `psoc sweep plan|run|status|slurm|report`, and the report code behind
+//! `psoc train --compare`. Depends on `train` for the runs themselves.
+
+pub mod exec;
+pub mod grid;
+pub mod lock;
+pub mod plan;
+pub mod report;
+pub mod slurm;
+pub mod stats;

@@ -1,0 +1,239 @@
+//! A planned sweep on disk (`psoc sweep plan`):
+//!
+//! * `DIR/sweep.json`: the grid as written, its SHA-256, the folder relative paths resolve
+//!   against, and the number of runs;
+//! * `DIR/runs.csv`: index, folder, and the value of every axis;
+//! * `DIR/runs/NNNN/config.json`: each run's resolved settings (`psoc train`'s format).
+//!
+//! Planning is idempotent: the same grid (byte for byte) into the same folder changes nothing;
+//! another grid into a folder that is not empty is refused.
+
+use super::grid::{self, PlannedRun, value_text};
+use crate::error::{Error, Result};
+use crate::report::{sha256_hex, write_atomic, write_json};
+use crate::train::TrainConfig;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// Format tag of `sweep.json`.
+pub const PLAN_FORMAT: &str = "psoc-sweep-plan/1";
+
+/// One run of a plan.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub index: usize,
+    /// Folder relative to the sweep folder (`runs/0003`).
+    pub folder: String,
+    /// Axis values, in axis order.
+    pub assignment: Vec<(String, Value)>,
+    pub config: TrainConfig,
+}
+
+/// A plan read back from its folder.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub dir: PathBuf,
+    pub name: String,
+    /// The axis keys, in order.
+    pub axes: Vec<String>,
+    /// Folder that relative paths in the settings (hw:, trace:, hw) are relative to.
+    pub base_dir: PathBuf,
+    pub runs: Vec<Run>,
+}
+
+impl Plan {
+    /// The absolute folder of run `r`.
+    pub fn run_dir(&self, r: &Run) -> PathBuf {
+        self.dir.join(&r.folder)
+    }
+}
+
+fn folder_of(index: usize, total: usize) -> String {
+    let w = total.saturating_sub(1).to_string().len().max(4);
+    format!("runs/{index:0w$}")
+}
+
+/// What [`plan`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Planned {
+    /// Wrote a new plan of this many runs.
+    New(usize),
+    /// The folder already held this very grid's plan; nothing was written.
+    Unchanged(usize),
+}
+
+/// Plan the grid file `grid_path` into `dir`.
+pub fn plan(grid_path: &Path, dir: &Path) -> Result<Planned> {
+    let bytes = std::fs::read(grid_path).map_err(|e| Error::io_read(grid_path, e))?;
+    let text = String::from_utf8(bytes.clone())
+        .map_err(|_| Error::bad_input(format!("{}: not UTF-8 text", grid_path.display())))?;
+    let origin = grid_path.display().to_string();
+    let g = grid::parse(&text, &origin)?;
+    let runs = grid::expand(&g, &origin)?;
+    let sha = sha256_hex(&bytes);
+    let sweep_json = dir.join("sweep.json");
+    if sweep_json.exists() {
+        let old: Value = read_json(&sweep_json)?;
+        if old["grid_sha256"].as_str() == Some(sha.as_str()) {
+            return Ok(Planned::Unchanged(runs.len()));
+        }
+        return Err(Error::bad_input(format!(
+            "{}: holds the plan of another grid ({}); plan into an empty folder",
+            dir.display(),
+            old["grid_file"].as_str().unwrap_or("?")
+        )));
+    }
+    if dir.exists() {
+        let mut entries = std::fs::read_dir(dir).map_err(|e| Error::io_read(dir, e))?;
+        if entries.next().is_some() {
+            return Err(Error::bad_input(format!(
+                "{}: is not empty and holds no sweep.json; plan into an empty or new folder",
+                dir.display()
+            )));
+        }
+    }
+    let base_dir = std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
+    let grid_value: Value = serde_json::from_str(&text).map_err(|e| Error::internal(e.to_string()))?;
+    let n = runs.len();
+    // Run folders and their configs first, sweep.json last: a folder with sweep.json is a
+    // complete plan.
+    for r in &runs {
+        let folder = dir.join(folder_of(r.index, n));
+        let doc = json!({
+            "program": { "name": "psoc", "version": env!("CARGO_PKG_VERSION") },
+            "settings": r.config,
+        });
+        write_json(&folder.join("config.json"), &doc)?;
+    }
+    write_atomic(&dir.join("runs.csv"), &runs_csv(&g, &runs, n)?)?;
+    let doc = json!({
+        "format": PLAN_FORMAT,
+        "name": g.name,
+        "grid_file": grid_path.display().to_string(),
+        "grid_sha256": sha,
+        "grid": grid_value,
+        "axes": g.axes.0.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
+        "base_dir": base_dir.display().to_string(),
+        "runs": n,
+    });
+    write_json(&sweep_json, &doc)?;
+    Ok(Planned::New(n))
+}
+
+fn runs_csv(g: &grid::Grid, runs: &[PlannedRun], n: usize) -> Result<Vec<u8>> {
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    let err = |e: csv::Error| Error::internal(format!("runs.csv: {e}"));
+    let mut header = vec!["index".to_string(), "folder".to_string()];
+    header.extend(g.axes.0.iter().map(|(k, _)| k.clone()));
+    w.write_record(&header).map_err(err)?;
+    for r in runs {
+        let mut rec = vec![r.index.to_string(), folder_of(r.index, n)];
+        rec.extend(r.assignment.iter().map(|(_, v)| value_text(v)));
+        w.write_record(&rec).map_err(err)?;
+    }
+    w.into_inner()
+        .map_err(|e| Error::internal(format!("runs.csv: {e}")))
+}
+
+fn read_json(p: &Path) -> Result<Value> {
+    let t = std::fs::read_to_string(p).map_err(|e| Error::io_read(p, e))?;
+    serde_json::from_str(&t).map_err(|e| Error::bad_input(format!("{}: not valid JSON: {e}", p.display())))
+}
+
+/// Make `dir` absolute and move into the folder the plan's relative paths (`hw:FILE`,
+/// `trace:FILE`, `hw`) were checked against, as every command on a planned sweep must before
+/// it reads or runs the plan. Returns the absolute sweep folder.
+pub fn enter(dir: &Path) -> Result<PathBuf> {
+    let abs = std::fs::canonicalize(dir).map_err(|e| Error::io_read(dir, e))?;
+    let sj = abs.join("sweep.json");
+    if !sj.exists() {
+        return Err(Error::bad_input(format!(
+            "{}: holds no sweep.json; plan a grid into it first with `psoc sweep plan GRID.json --out {}`",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    let doc = read_json(&sj)?;
+    let base = doc["base_dir"]
+        .as_str()
+        .ok_or_else(|| Error::bad_input(format!("{}: field `base_dir` is missing", sj.display())))?;
+    std::env::set_current_dir(base).map_err(|e| Error::io_read(Path::new(base), e))?;
+    Ok(abs)
+}
+
+/// Read the plan in `dir` (after [`enter`]): the runs of `runs.csv`, each with the settings
+/// its folder's `config.json` holds (written at planning, so a later change of defaults does
+/// not change a planned run). Every field is checked against `sweep.json`: a file that was
+/// cut short or edited is an error naming it, never a panic.
+pub fn load(dir: &Path) -> Result<Plan> {
+    let sj = dir.join("sweep.json");
+    let doc = read_json(&sj)?;
+    if doc["format"].as_str() != Some(PLAN_FORMAT) {
+        return Err(Error::bad_input(format!(
+            "{}: field `format`: {}; valid: {PLAN_FORMAT}",
+            sj.display(),
+            doc["format"]
+        )));
+    }
+    let bad = |f: &str| Error::bad_input(format!("{}: field `{f}` is missing or has the wrong type", sj.display()));
+    let name = doc["name"].as_str().ok_or_else(|| bad("name"))?.to_string();
+    let base_dir = PathBuf::from(doc["base_dir"].as_str().ok_or_else(|| bad("base_dir"))?);
+    let n = doc["runs"].as_u64().ok_or_else(|| bad("runs"))? as usize;
+    let axes: Vec<String> = doc["axes"]
+        .as_array()
+        .ok_or_else(|| bad("axes"))?
+        .iter()
+        .map(|v| v.as_str().map(String::from).ok_or_else(|| bad("axes")))
+        .collect::<Result<_>>()?;
+    let rc = dir.join("runs.csv");
+    let file = std::fs::File::open(&rc).map_err(|e| Error::io_read(&rc, e))?;
+    let mut r = csv::ReaderBuilder::new().from_reader(file);
+    let csv_err = |e: csv::Error| Error::bad_input(format!("{}: {e}", rc.display()));
+    let header: Vec<String> = r.headers().map_err(csv_err)?.iter().map(String::from).collect();
+    let mut want = vec!["index".to_string(), "folder".to_string()];
+    want.extend(axes.iter().cloned());
+    if header != want {
+        return Err(Error::bad_input(format!(
+            "{}: header `{}` does not match the axes of sweep.json (`{}`)",
+            rc.display(),
+            header.join(","),
+            want.join(",")
+        )));
+    }
+    let mut runs = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(csv_err)?;
+        let i = runs.len();
+        if i >= n {
+            return Err(Error::bad_input(format!("{}: more rows than the {n} runs of sweep.json", rc.display())));
+        }
+        let folder = folder_of(i, n);
+        if rec.get(0) != Some(i.to_string().as_str()) || rec.get(1) != Some(folder.as_str()) {
+            return Err(Error::bad_input(format!(
+                "{}: row {}: expected index {i} and folder {folder}, found `{}`",
+                rc.display(),
+                i + 1,
+                rec.iter().collect::<Vec<_>>().join(",")
+            )));
+        }
+        let assignment = axes
+            .iter()
+            .zip(rec.iter().skip(2))
+            .map(|(k, v)| (k.clone(), serde_json::from_str(v).unwrap_or_else(|_| Value::String(v.to_string()))))
+            .collect();
+        let cp = dir.join(&folder).join("config.json");
+        let text = std::fs::read_to_string(&cp).map_err(|e| Error::io_read(&cp, e))?;
+        let config = TrainConfig::resolve(Some((&text, &cp.display().to_string())), &[])?;
+        runs.push(Run { index: i, folder, assignment, config });
+    }
+    if runs.len() != n {
+        return Err(Error::bad_input(format!(
+            "{}: {} rows, but sweep.json plans {n} runs",
+            rc.display(),
+            runs.len()
+        )));
+    }
+    Ok(Plan { dir: dir.to_path_buf(), name, axes, base_dir, runs })
+}

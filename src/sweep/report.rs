@@ -1,0 +1,608 @@
+//! The report of a set of runs (`psoc sweep report`, and `psoc train --compare` over it). A
+//! *setting* is the set of runs that differ only in seed. For each setting:
+//!
+//! * learning curves: the mean of a column with its 95% band (Student t over seeds) per epoch,
+//!   against epochs and against environment steps (SVG);
+//! * the final value: per run the mean of the last K epochs, then the mean over seeds with its
+//!   95% interval;
+//! * Welch's t-test of its final values against the control setting's, Holm-corrected across
+//!   the settings compared, and the smallest difference the seeds could detect (α 0.05, power
+//!   0.8, DESIGN §11);
+//! * the acting path's energy and time per epoch, and the share of the mask bits in them.
+//!
+//! It writes Markdown, CSV and JSON twins, and the figures.
+
+use super::exec::{State, state};
+use super::grid::{json_eq, value_text};
+use super::plan::Plan;
+use super::stats::{self, Interval, Welch};
+use crate::error::{Error, Result};
+use crate::report::{csv_line, csv_num, eng_sig, write_atomic, write_json};
+use crate::train::progress;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Significance level of the intervals and tests.
+pub const ALPHA: f64 = 0.05;
+/// Power of the detectable-difference column.
+pub const POWER: f64 = 0.8;
+
+/// The runs of one setting.
+#[derive(Debug, Clone)]
+pub struct Setting {
+    pub label: String,
+    /// Run folders with a progress.csv (finished runs).
+    pub runs: Vec<PathBuf>,
+    /// Runs of the setting that are not finished (left out of the statistics).
+    pub unfinished: usize,
+}
+
+/// A column's mean and 95% band per epoch across a setting's runs.
+#[derive(Debug, Clone, Serialize)]
+pub struct Curve {
+    pub label: String,
+    pub n: usize,
+    pub mean: Vec<f64>,
+    /// Half-width of the 95% interval per epoch (NaN for one run).
+    pub half_width: Vec<f64>,
+    /// Mean environment steps at each epoch's end.
+    pub env_steps: Vec<f64>,
+}
+
+/// One setting's row.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub label: String,
+    pub n: usize,
+    pub unfinished: usize,
+    /// Per run, the mean of the column over the last K epochs.
+    pub finals: Vec<f64>,
+    pub final_value: Interval,
+    /// Against the control (absent for the control itself or without one).
+    pub vs_control: Option<Welch>,
+    pub p_holm: Option<f64>,
+    /// Smallest difference from the control detectable at α = 0.05, power 0.8, with this
+    /// setting's and the control's pooled spread and the smaller n.
+    pub detectable_diff: Option<f64>,
+    pub acting_energy_per_epoch_j: f64,
+    pub acting_time_per_epoch_s: f64,
+    pub mask_energy_share: f64,
+    pub mask_time_share: f64,
+}
+
+/// The report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub column: String,
+    pub last_epochs: usize,
+    pub alpha: f64,
+    pub control: Option<String>,
+    pub rows: Vec<Row>,
+    #[serde(skip)]
+    pub curves: Vec<Curve>,
+}
+
+struct RunData {
+    col: Vec<f64>,
+    steps: Vec<f64>,
+    energy: Vec<f64>,
+    time: Vec<f64>,
+    mask_energy: Vec<f64>,
+    mask_time: Vec<f64>,
+}
+
+fn read_run(dir: &Path, column: &str) -> Result<RunData> {
+    let p = dir.join("progress.csv");
+    let (h, rows) = progress::read(&p)?;
+    let get = |name: &str| -> Option<Vec<f64>> {
+        let i = h.iter().position(|c| c == name)?;
+        Some(rows.iter().map(|r| r[i]).collect())
+    };
+    let col = get(column).ok_or_else(|| {
+        Error::bad_input(format!(
+            "{}: no column `{column}`; valid: {}",
+            p.display(),
+            h.join(", ")
+        ))
+    })?;
+    let nan = || vec![f64::NAN; rows.len()];
+    Ok(RunData {
+        col,
+        steps: get("EnvSteps").unwrap_or_else(nan),
+        energy: get("acting_energy_j").unwrap_or_else(nan),
+        time: get("acting_time_s").unwrap_or_else(nan),
+        mask_energy: get("acting_mask_energy_j").unwrap_or_else(nan),
+        mask_time: get("acting_mask_time_s").unwrap_or_else(nan),
+    })
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// Analyse `settings`; `control` is the index of the control setting, if any.
+pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last: usize) -> Result<Report> {
+    if last == 0 {
+        return Err(Error::out_of_range("--last", 0, ">= 1"));
+    }
+    let mut rows = Vec::new();
+    let mut curves = Vec::new();
+    let mut finals_of = Vec::new();
+    for s in settings {
+        let data: Vec<RunData> = s
+            .runs
+            .iter()
+            .map(|r| read_run(r, column))
+            .collect::<Result<_>>()?;
+        let n_ep = data.iter().map(|d| d.col.len()).min().unwrap_or(0);
+        let finals: Vec<f64> = data
+            .iter()
+            .map(|d| mean(&d.col[d.col.len().saturating_sub(last)..]))
+            .collect();
+        let mut cm = Vec::new();
+        let mut ch = Vec::new();
+        let mut cs = Vec::new();
+        for e in 0..n_ep {
+            let at: Vec<f64> = data.iter().map(|d| d.col[e]).collect();
+            let i = stats::t_interval(&at, ALPHA);
+            cm.push(i.mean);
+            ch.push(i.half_width);
+            cs.push(mean(&data.iter().map(|d| d.steps[e]).collect::<Vec<_>>()));
+        }
+        curves.push(Curve {
+            label: s.label.clone(),
+            n: data.len(),
+            mean: cm,
+            half_width: ch,
+            env_steps: cs,
+        });
+        let per_epoch =
+            |f: fn(&RunData) -> &Vec<f64>| mean(&data.iter().map(|d| mean(f(d))).collect::<Vec<_>>());
+        let (e, t) = (per_epoch(|d| &d.energy), per_epoch(|d| &d.time));
+        let (me, mt) = (per_epoch(|d| &d.mask_energy), per_epoch(|d| &d.mask_time));
+        rows.push(Row {
+            label: s.label.clone(),
+            n: data.len(),
+            unfinished: s.unfinished,
+            final_value: stats::t_interval(&finals, ALPHA),
+            finals: finals.clone(),
+            vs_control: None,
+            p_holm: None,
+            detectable_diff: None,
+            acting_energy_per_epoch_j: e,
+            acting_time_per_epoch_s: t,
+            mask_energy_share: if e > 0.0 { me / e } else { f64::NAN },
+            mask_time_share: if t > 0.0 { mt / t } else { f64::NAN },
+        });
+        finals_of.push(finals);
+    }
+    if let Some(c) = control {
+        let mut ps = Vec::new();
+        let mut who = Vec::new();
+        for i in 0..rows.len() {
+            if i == c {
+                continue;
+            }
+            let w = stats::welch(&finals_of[i], &finals_of[c]);
+            let (_, sa, na) = stats::mean_sd(&finals_of[i]);
+            let (_, sb, nb) = stats::mean_sd(&finals_of[c]);
+            let pooled = ((sa * sa + sb * sb) / 2.0).sqrt();
+            rows[i].detectable_diff = Some(stats::detectable_difference(pooled, na.min(nb), ALPHA, POWER));
+            rows[i].vs_control = Some(w);
+            ps.push(w.p);
+            who.push(i);
+        }
+        for (k, p) in stats::holm(&ps).into_iter().enumerate() {
+            rows[who[k]].p_holm = Some(p);
+        }
+    }
+    Ok(Report {
+        column: column.to_string(),
+        last_epochs: last,
+        alpha: ALPHA,
+        control: control.map(|c| settings[c].label.clone()),
+        rows,
+        curves,
+    })
+}
+
+/// The settings of a plan: its runs grouped by every axis value but the seed, in plan order,
+/// finished runs only; and the index of the control setting, the one whose axis values match
+/// every `AXIS=VALUE` of `control`.
+pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<Setting>, Option<usize>)> {
+    for (k, _) in control {
+        if !plan.axes.contains(k) || k == "seed" {
+            return Err(Error::bad_input(format!(
+                "--control: `{k}` is not an axis of this sweep; valid: {}",
+                plan.axes
+                    .iter()
+                    .filter(|a| *a != "seed")
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+    }
+    let mut keys: Vec<Vec<(String, serde_json::Value)>> = Vec::new();
+    let mut settings: Vec<Setting> = Vec::new();
+    for r in &plan.runs {
+        let key: Vec<(String, serde_json::Value)> = r
+            .assignment
+            .iter()
+            .filter(|(k, _)| k != "seed")
+            .cloned()
+            .collect();
+        let i = match keys
+            .iter()
+            .position(|k| k.iter().zip(&key).all(|((_, a), (_, b))| json_eq(a, b)))
+        {
+            Some(i) => i,
+            None => {
+                let label = if key.is_empty() {
+                    plan.name.clone()
+                } else {
+                    key.iter()
+                        .map(|(k, v)| format!("{k}={}", value_text(v)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                keys.push(key);
+                settings.push(Setting {
+                    label,
+                    runs: Vec::new(),
+                    unfinished: 0,
+                });
+                keys.len() - 1
+            }
+        };
+        let dir = plan.run_dir(r);
+        if state(&dir) == State::Done {
+            settings[i].runs.push(dir);
+        } else {
+            settings[i].unfinished += 1;
+        }
+    }
+    let control = if control.is_empty() {
+        None
+    } else {
+        let hits: Vec<usize> = keys
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| {
+                control.iter().all(|(ck, cv)| {
+                    let want =
+                        serde_json::from_str(cv).unwrap_or_else(|_| serde_json::Value::String(cv.clone()));
+                    k.iter()
+                        .any(|(a, v)| a == ck && (json_eq(v, &want) || value_text(v) == *cv))
+                })
+            })
+            .map(|(i, _)| i)
+            .collect();
+        let spec: Vec<String> = control.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        match hits.as_slice() {
+            [i] => Some(*i),
+            [] => {
+                return Err(Error::bad_input(format!(
+                    "--control {}: matches no setting",
+                    spec.join(",")
+                )));
+            }
+            many => {
+                return Err(Error::bad_input(format!(
+                    "--control {}: matches {} settings ({}); name more axes",
+                    spec.join(","),
+                    many.len(),
+                    many.iter()
+                        .map(|&i| settings[i].label.clone())
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                )));
+            }
+        }
+    };
+    settings.retain(|s| !s.runs.is_empty() || s.unfinished > 0);
+    Ok((settings, control))
+}
+
+fn num(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        "–".into()
+    } else {
+        format!("{v:.digits$}")
+    }
+}
+
+fn pval(p: f64) -> String {
+    if p.is_nan() {
+        "–".into()
+    } else if p < 1e-4 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.4}")
+    }
+}
+
+impl Report {
+    /// The Markdown table.
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "{} (mean of the last {} epochs per run), mean over seeds with its 95% interval (Student t); \
+             Welch's t-test against the control{}, Holm-corrected; Δ80: the smallest difference 80% power \
+             detects at α = 0.05 with these seeds' spread.\n\n",
+            self.column,
+            self.last_epochs,
+            self.control
+                .as_ref()
+                .map(|c| format!(" `{c}`"))
+                .unwrap_or_else(|| " (none given)".into())
+        );
+        s += "| setting | n | final (95% CI) | per seed | Δ vs control | p (Welch) | p (Holm) | Δ80 | acting energy / epoch | acting time / epoch | mask share of energy | mask share of time |\n";
+        s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        for r in &self.rows {
+            let f = &r.final_value;
+            let per: Vec<String> = r.finals.iter().map(|v| num(*v, 1)).collect();
+            let n = if r.unfinished > 0 {
+                format!("{} (+{} unfinished)", r.n, r.unfinished)
+            } else {
+                r.n.to_string()
+            };
+            let (d, p) = match &r.vs_control {
+                Some(w) => (num(w.diff, 1), pval(w.p)),
+                None => ("control".into(), "–".into()),
+            };
+            let share = |x: f64| {
+                if x.is_nan() {
+                    "–".into()
+                } else {
+                    eng_sig(x * 100.0, "%", 3).replace(" %", "%")
+                }
+            };
+            s += &format!(
+                "| {} | {n} | {} ± {} [{}, {}] | {} | {d} | {p} | {} | {} | {} | {} | {} | {} |\n",
+                r.label,
+                num(f.mean, 1),
+                num(f.half_width, 1),
+                num(f.lo(), 1),
+                num(f.hi(), 1),
+                per.join(", "),
+                r.p_holm.map_or("–".into(), pval),
+                r.detectable_diff.map_or("–".into(), |x| num(x, 1)),
+                if r.acting_energy_per_epoch_j.is_nan() {
+                    "–".into()
+                } else {
+                    eng_sig(r.acting_energy_per_epoch_j, "J", 4)
+                },
+                if r.acting_time_per_epoch_s.is_nan() {
+                    "–".into()
+                } else {
+                    eng_sig(r.acting_time_per_epoch_s, "s", 4)
+                },
+                share(r.mask_energy_share),
+                share(r.mask_time_share),
+            );
+        }
+        s
+    }
+
+    /// The CSV twin (full precision, units in the column names).
+    pub fn csv(&self) -> String {
+        let mut s = csv_line(&[
+            "setting",
+            "n",
+            "unfinished",
+            "final_mean",
+            "final_ci95_low",
+            "final_ci95_high",
+            "final_sd",
+            "diff_vs_control",
+            "welch_t",
+            "welch_df",
+            "p_welch",
+            "p_holm",
+            "detectable_diff_power80",
+            "acting_energy_per_epoch_j",
+            "acting_time_per_epoch_s",
+            "mask_energy_share",
+            "mask_time_share",
+        ]);
+        for r in &self.rows {
+            let f = &r.final_value;
+            let w = r.vs_control;
+            let o = |x: Option<f64>| csv_num(x.filter(|v| !v.is_nan()));
+            s += &csv_line(&[
+                r.label.clone(),
+                r.n.to_string(),
+                r.unfinished.to_string(),
+                o(Some(f.mean)),
+                o(Some(f.lo())),
+                o(Some(f.hi())),
+                o(Some(f.sd)),
+                o(w.map(|w| w.diff)),
+                o(w.map(|w| w.t)),
+                o(w.map(|w| w.df)),
+                o(w.map(|w| w.p)),
+                o(r.p_holm),
+                o(r.detectable_diff),
+                o(Some(r.acting_energy_per_epoch_j)),
+                o(Some(r.acting_time_per_epoch_s)),
+                o(Some(r.mask_energy_share)),
+                o(Some(r.mask_time_share)),
+            ]);
+        }
+        s
+    }
+
+    /// Write report.md, report.csv, report.json and the two figures into `dir`.
+    pub fn write(&self, dir: &Path, title: &str) -> Result<()> {
+        write_atomic(
+            &dir.join("report.md"),
+            format!("# {title}\n\n{}", self.markdown()).as_bytes(),
+        )?;
+        write_atomic(&dir.join("report.csv"), self.csv().as_bytes())?;
+        write_json(&dir.join("report.json"), self)?;
+        let y = format!("{} (mean, 95% band over seeds)", self.column);
+        write_atomic(
+            &dir.join("curves_epoch.svg"),
+            curves_svg(&self.curves, title, &y, false)?.as_bytes(),
+        )?;
+        write_atomic(
+            &dir.join("curves_env_steps.svg"),
+            curves_svg(&self.curves, title, &y, true)?.as_bytes(),
+        )?;
+        Ok(())
+    }
+}
+
+/// Mean lines with translucent 95% bands, against epochs or environment steps.
+pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -> Result<String> {
+    use plotters::prelude::*;
+    let err = |e: String| Error::internal(format!("learning-curve plot: {e}"));
+    let xs = |c: &Curve| -> Vec<f64> {
+        if by_steps {
+            c.env_steps.clone()
+        } else {
+            (1..=c.mean.len()).map(|e| e as f64).collect()
+        }
+    };
+    let band = |c: &Curve, e: usize| {
+        let h = if c.half_width[e].is_nan() {
+            0.0
+        } else {
+            c.half_width[e]
+        };
+        (c.mean[e] - h, c.mean[e] + h)
+    };
+    let (mut lo, mut hi, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY, 1.0f64);
+    for c in curves {
+        for (e, x) in xs(c).iter().enumerate() {
+            let (a, b) = band(c, e);
+            if a.is_finite() && b.is_finite() {
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            if x.is_finite() {
+                xmax = xmax.max(*x);
+            }
+        }
+    }
+    if !lo.is_finite() {
+        return Err(err("no finite points".into()));
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+    ];
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (960, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let x0 = if by_steps { 0.0 } else { 1.0 };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..xmax.max(x0 + 1.0), (lo - pad)..(hi + pad))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(if by_steps { "environment steps" } else { "epoch" })
+            .y_desc(y_desc)
+            .x_label_formatter(&|x| crate::report::eng(*x, ""))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (i, c) in curves.iter().enumerate() {
+            let col = colours[i % colours.len()];
+            let x = xs(c);
+            let mut poly: Vec<(f64, f64)> = (0..c.mean.len()).map(|e| (x[e], band(c, e).1)).collect();
+            poly.extend((0..c.mean.len()).rev().map(|e| (x[e], band(c, e).0)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.15).filled())))
+                .map_err(|e| err(e.to_string()))?;
+            chart
+                .draw_series(LineSeries::new(
+                    (0..c.mean.len()).map(|e| (x[e], c.mean[e])),
+                    col.stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?
+                .label(format!("{} (n = {})", c.label, c.n))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(dir: &Path, returns: &[f64]) {
+        std::fs::create_dir_all(dir).unwrap();
+        let mut s = "Epoch,AverageReturn,EnvSteps,acting_energy_j,acting_time_s,acting_mask_energy_j,acting_mask_time_s\n".to_string();
+        for (e, r) in returns.iter().enumerate() {
+            s += &format!("{e},{r},{},2.0,1.0,0.5,0.25\n", (e + 1) * 1000);
+        }
+        std::fs::write(dir.join("progress.csv"), s).unwrap();
+    }
+
+    #[test]
+    fn finals_intervals_and_tests_come_from_the_runs() {
+        let d = tempfile::tempdir().unwrap();
+        let mk = |name: &str, finals: &[f64]| {
+            let runs: Vec<PathBuf> = finals
+                .iter()
+                .enumerate()
+                .map(|(i, f)| {
+                    let p = d.path().join(format!("{name}{i}"));
+                    run(&p, &[0.0, 0.0, *f, *f]);
+                    p
+                })
+                .collect();
+            Setting {
+                label: name.into(),
+                runs,
+                unfinished: 0,
+            }
+        };
+        let s = vec![
+            mk("a", &[1.0, 2.0, 3.0, 4.0, 5.0]),
+            mk("b", &[3.0, 4.0, 5.0, 6.0, 8.0]),
+        ];
+        let r = analyze(&s, Some(0), "AverageReturn", 2).unwrap();
+        assert_eq!(r.rows[1].finals, vec![3.0, 4.0, 5.0, 6.0, 8.0]);
+        assert_eq!(r.rows[0].final_value.mean, 3.0);
+        let w = r.rows[1].vs_control.unwrap();
+        assert!((w.p - 0.0881).abs() < 1e-3, "{w:?}");
+        assert_eq!(r.rows[1].p_holm, Some(w.p));
+        assert!((r.rows[0].mask_energy_share - 0.25).abs() < 1e-12);
+        assert!(r.markdown().contains("| b | 5 |"));
+        assert!(r.csv().lines().count() == 3);
+        assert!(curves_svg(&r.curves, "t", "y", true).unwrap().contains("<svg"));
+        let e = analyze(&s, None, "NoSuchColumn", 2).err().unwrap();
+        assert!(
+            e.message.contains("NoSuchColumn") && e.message.contains("progress.csv"),
+            "{e}"
+        );
+    }
+}
