@@ -593,7 +593,7 @@ mod tests {
         assert_eq!(r.rows[1].finals, vec![3.0, 4.0, 5.0, 6.0, 8.0]);
         assert_eq!(r.rows[0].final_value.mean, 3.0);
         let w = r.rows[1].vs_control.unwrap();
-        assert!((w.p - 0.0881).abs() < 1e-3, "{w:?}");
+        assert!((w.p - 0.084_956_066_297_243_37).abs() < 1e-9, "{w:?}"); // scipy, see stats.rs
         assert_eq!(r.rows[1].p_holm, Some(w.p));
         assert!((r.rows[0].mask_energy_share - 0.25).abs() < 1e-12);
         assert!(r.markdown().contains("| b | 5 |"));

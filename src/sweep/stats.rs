@@ -149,10 +149,10 @@ mod tests {
 
     #[test]
     fn t_quantiles_match_tables() {
-        // Student-t tables: t(0.975, 4) = 2.776, t(0.975, 8) = 2.306, t(0.8, 8) = 0.889.
-        assert!((t_quantile(0.975, 4.0) - 2.776_445).abs() < 1e-5);
-        assert!((t_quantile(0.975, 8.0) - 2.306_004).abs() < 1e-5);
-        assert!((t_quantile(0.8, 8.0) - 0.888_890).abs() < 1e-5);
+        // scipy stats.t.ppf: 2.7764451051977934, 2.306004135204166, 0.8888895177670202.
+        assert!((t_quantile(0.975, 4.0) - 2.776_445_105_197_793).abs() < 1e-8);
+        assert!((t_quantile(0.975, 8.0) - 2.306_004_135_204_166).abs() < 1e-8);
+        assert!((t_quantile(0.8, 8.0) - 0.888_889_517_767_020_2).abs() < 1e-8);
     }
 
     #[test]
@@ -161,13 +161,13 @@ mod tests {
         let i = t_interval(&a, 0.05);
         assert_eq!(i.mean, 3.0);
         assert!((i.sd - 2.5f64.sqrt()).abs() < 1e-12);
-        assert!((i.half_width - 2.776_445 * (2.5f64 / 5.0).sqrt()).abs() < 1e-5);
-        // scipy.stats.ttest_ind([1,2,3,4,5], [3,4,5,6,8], equal_var=False):
-        // t = -1.9518, df = 7.6923 (Welch), p = 0.0881.
+        assert!((i.half_width - 2.776_445_105_197_793 * (2.5f64 / 5.0).sqrt()).abs() < 1e-8);
+        // scipy 1.x stats.ttest_ind([1,2,3,4,5], [3,4,5,6,8], equal_var=False):
+        // t = -1.9756583222945239, df = 7.711133400200603, p = 0.08495606629724337.
         let w = welch(&a, &[3.0, 4.0, 5.0, 6.0, 8.0]);
-        assert!((w.t + 1.951_800).abs() < 1e-4, "{w:?}");
-        assert!((w.df - 7.692_3).abs() < 1e-3, "{w:?}");
-        assert!((w.p - 0.0881).abs() < 1e-3, "{w:?}");
+        assert!((w.t + 1.975_658_322_294_524).abs() < 1e-12, "{w:?}");
+        assert!((w.df - 7.711_133_400_200_603).abs() < 1e-9, "{w:?}");
+        assert!((w.p - 0.084_956_066_297_243_37).abs() < 1e-9, "{w:?}");
     }
 
     #[test]
