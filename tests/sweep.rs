@@ -339,14 +339,57 @@ fn plan_errors_name_the_key_and_exit_2() {
     assert_ne!(o.status.code(), Some(0));
 }
 
-/// Slurm, where it is installed (`scripts/slurm-local.sh start` stands one up): a job array
-/// of the grid gives the runs a local `sweep run` gives.
+/// A Slurm for the test: the one `SLURM_CONF` names, or, where slurm-wlm and munge are
+/// installed, a private one from `scripts/slurm-local.sh`, stopped again when dropped.
+struct Slurm {
+    conf: String,
+    local: Option<PathBuf>,
+}
+
+impl Slurm {
+    fn get() -> Option<Slurm> {
+        if Command::new("sbatch").arg("--version").output().is_err() {
+            return None;
+        }
+        if let Ok(c) = std::env::var("SLURM_CONF") {
+            return Some(Slurm { conf: c, local: None });
+        }
+        let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("slurm-test-{}", std::process::id()));
+        let o = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm-local.sh"))
+            .arg("start")
+            .env("SLURM_LOCAL_DIR", &dir)
+            .output()
+            .ok()?;
+        if !o.status.success() {
+            eprintln!("slurm-local.sh start failed: {}", String::from_utf8_lossy(&o.stderr));
+            return None;
+        }
+        Some(Slurm { conf: dir.join("slurm.conf").display().to_string(), local: Some(dir) })
+    }
+}
+
+impl Drop for Slurm {
+    fn drop(&mut self) {
+        if let Some(dir) = &self.local {
+            let _ = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm-local.sh"))
+                .arg("stop")
+                .env("SLURM_LOCAL_DIR", dir)
+                .output();
+        }
+    }
+}
+
+/// Slurm, where it is installed: a job array of a 4-run grid (Pendulum-v1, 3 epochs) gives
+/// the runs a local `sweep run` gives.
 #[test]
 fn a_slurm_array_equals_a_local_run() {
-    if Command::new("sbatch").arg("--version").output().is_err() || std::env::var_os("SLURM_CONF").is_none() {
-        eprintln!("skipped: sbatch or SLURM_CONF absent (scripts/slurm-local.sh start sets one up)");
+    let Some(slurm) = Slurm::get() else {
+        eprintln!("skipped: sbatch absent, or no Slurm could be started (scripts/slurm-local.sh)");
         return;
-    }
+    };
+    let with_conf = |args: &[&str], cwd: &Path| -> Output {
+        Command::new(env!("CARGO_BIN_EXE_psoc")).args(args).current_dir(cwd).env("SLURM_CONF", &slurm.conf).output().unwrap()
+    };
     let t = tempfile::tempdir_in(env!("CARGO_TARGET_TMPDIR")).unwrap();
     let g = r#"{ "format": "psoc-sweep/1", "name": "slurm-test",
   "base": { "env": "Pendulum-v1", "epochs": 3, "dropout_at": "input", "keep": 0.8,
@@ -355,48 +398,27 @@ fn a_slurm_array_equals_a_local_run() {
     std::fs::write(t.path().join("grid.json"), g).unwrap();
     ok(&psoc(&["sweep", "plan", "grid.json", "--out", "sw"], t.path()));
     ok(&psoc(&["sweep", "plan", "grid.json", "--out", "local"], t.path()));
-    ok(&psoc(
-        &["sweep", "run", "local", "--jobs", "2", "--plain"],
-        t.path(),
-    ));
-    let s = ok(&psoc(
-        &[
-            "sweep",
-            "slurm",
-            "sw",
-            "--submit",
-            "--time",
-            "00:05:00",
-            "--max-parallel",
-            "2",
-        ],
-        t.path(),
-    ));
+    ok(&psoc(&["sweep", "run", "local", "--jobs", "2", "--plain"], t.path()));
+    let s = ok(&with_conf(&["sweep", "slurm", "sw", "--submit", "--time", "00:05:00", "--max-parallel", "2"], t.path()));
     let id = s.lines().last().unwrap().trim().to_string();
     assert!(id.chars().all(|c| c.is_ascii_digit()), "job id `{id}` from: {s}");
     let t0 = Instant::now();
     loop {
-        let q = Command::new("squeue").args(["-h", "-j", &id]).output().unwrap();
-        if String::from_utf8_lossy(&q.stdout).trim().is_empty() {
+        let q = Command::new("squeue").args(["-h", "-j", &id]).env("SLURM_CONF", &slurm.conf).output().unwrap();
+        if q.status.success() && String::from_utf8_lossy(&q.stdout).trim().is_empty() {
             break;
         }
-        assert!(
-            t0.elapsed() < Duration::from_secs(300),
-            "the array did not finish in 5 minutes"
-        );
+        assert!(t0.elapsed() < Duration::from_secs(300), "the array did not finish in 5 minutes");
         std::thread::sleep(Duration::from_millis(500));
     }
     let st: Value = serde_json::from_str(&ok(&psoc(&["sweep", "status", "sw", "--json"], t.path()))).unwrap();
     assert_eq!(st["totals"]["done"], 4, "{st}");
-    for (x, y) in run_folders(&t.path().join("sw"))
-        .iter()
-        .zip(run_folders(&t.path().join("local")))
-    {
+    for (x, y) in run_folders(&t.path().join("sw")).iter().zip(run_folders(&t.path().join("local"))) {
         assert_eq!(rows(x), rows(&y));
     }
     let script = std::fs::read_to_string(t.path().join("sw/slurm/array.sbatch")).unwrap();
-    assert!(
-        script.contains("#SBATCH --array=0-3%2") && script.contains("--requeue"),
-        "{script}"
-    );
+    assert!(script.contains("#SBATCH --array=0-3%2") && script.contains("--requeue"), "{script}");
+    // Every run done: no new script, nothing to submit.
+    let s = ok(&with_conf(&["sweep", "slurm", "sw"], t.path()));
+    assert!(s.contains("every run is done"), "{s}");
 }
