@@ -177,7 +177,12 @@ pub fn load(dir: &Path) -> Result<Plan> {
             doc["format"]
         )));
     }
-    let bad = |f: &str| Error::bad_input(format!("{}: field `{f}` is missing or has the wrong type", sj.display()));
+    let bad = |f: &str| {
+        Error::bad_input(format!(
+            "{}: field `{f}` is missing or has the wrong type",
+            sj.display()
+        ))
+    };
     let name = doc["name"].as_str().ok_or_else(|| bad("name"))?.to_string();
     let base_dir = PathBuf::from(doc["base_dir"].as_str().ok_or_else(|| bad("base_dir"))?);
     let n = doc["runs"].as_u64().ok_or_else(|| bad("runs"))? as usize;
@@ -207,7 +212,10 @@ pub fn load(dir: &Path) -> Result<Plan> {
         let rec = rec.map_err(csv_err)?;
         let i = runs.len();
         if i >= n {
-            return Err(Error::bad_input(format!("{}: more rows than the {n} runs of sweep.json", rc.display())));
+            return Err(Error::bad_input(format!(
+                "{}: more rows than the {n} runs of sweep.json",
+                rc.display()
+            )));
         }
         let folder = folder_of(i, n);
         if rec.get(0) != Some(i.to_string().as_str()) || rec.get(1) != Some(folder.as_str()) {
@@ -221,12 +229,22 @@ pub fn load(dir: &Path) -> Result<Plan> {
         let assignment = axes
             .iter()
             .zip(rec.iter().skip(2))
-            .map(|(k, v)| (k.clone(), serde_json::from_str(v).unwrap_or_else(|_| Value::String(v.to_string()))))
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    serde_json::from_str(v).unwrap_or_else(|_| Value::String(v.to_string())),
+                )
+            })
             .collect();
         let cp = dir.join(&folder).join("config.json");
         let text = std::fs::read_to_string(&cp).map_err(|e| Error::io_read(&cp, e))?;
         let config = TrainConfig::resolve(Some((&text, &cp.display().to_string())), &[])?;
-        runs.push(Run { index: i, folder, assignment, config });
+        runs.push(Run {
+            index: i,
+            folder,
+            assignment,
+            config,
+        });
     }
     if runs.len() != n {
         return Err(Error::bad_input(format!(
@@ -235,5 +253,11 @@ pub fn load(dir: &Path) -> Result<Plan> {
             runs.len()
         )));
     }
-    Ok(Plan { dir: dir.to_path_buf(), name, axes, base_dir, runs })
+    Ok(Plan {
+        dir: dir.to_path_buf(),
+        name,
+        axes,
+        base_dir,
+        runs,
+    })
 }
