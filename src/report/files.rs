@@ -12,6 +12,13 @@ static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// to disk, then renamed over `path`, so a reader never sees a half-written file. The parent
 /// directory is created if missing.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, bytes, true)
+}
+
+/// [`write_atomic`] without the flush to disk (`durable` false): the file still appears whole
+/// or not at all to readers, but a power loss may lose it. For many small files whose set is
+/// committed by one durable file written after them (a sweep's plan).
+pub fn write_atomic_with(path: &Path, bytes: &[u8], durable: bool) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -30,7 +37,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let res = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
+        if durable {
+            f.sync_all()?;
+        }
         std::fs::rename(&tmp, path)
     })();
     if let Err(e) = res {

@@ -10,6 +10,7 @@
 
 use super::grid::{self, PlannedRun, value_text};
 use crate::error::{Error, Result};
+use crate::report::files::write_atomic_with;
 use crate::report::{sha256_hex, write_atomic, write_json};
 use crate::train::TrainConfig;
 use serde_json::{Value, json};
@@ -95,15 +96,17 @@ pub fn plan(grid_path: &Path, dir: &Path) -> Result<Planned> {
     let base_dir = std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
     let grid_value: Value = serde_json::from_str(&text).map_err(|e| Error::internal(e.to_string()))?;
     let n = runs.len();
-    // Run folders and their configs first, sweep.json last: a folder with sweep.json is a
-    // complete plan.
+    // Run folders and their configs first, sweep.json last (and durably): a folder with
+    // sweep.json is a complete plan. The configs skip the flush to disk (10,000 fsyncs take
+    // seconds); a crash before sweep.json leaves a folder that planning refuses, not a plan.
     for r in &runs {
         let folder = dir.join(folder_of(r.index, n));
         let doc = json!({
             "program": { "name": "psoc", "version": env!("CARGO_PKG_VERSION") },
             "settings": r.config,
         });
-        write_json(&folder.join("config.json"), &doc)?;
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::internal(e.to_string()))? + "\n";
+        write_atomic_with(&folder.join("config.json"), text.as_bytes(), false)?;
     }
     write_atomic(&dir.join("runs.csv"), &runs_csv(&g, &runs, n)?)?;
     let doc = json!({
