@@ -206,10 +206,7 @@ fn a_killed_sweep_resumes_and_two_runners_never_share_a_run() {
     child.kill().unwrap();
     child.wait().unwrap();
     let done_before = rows_or_empty(&first);
-    assert!(
-        done_before >= 2 && done_before < 6,
-        "killed after {done_before} epochs"
-    );
+    assert!((2..6).contains(&done_before), "killed after {done_before} epochs");
     assert!(
         first.join("run.lock").exists(),
         "the killed runner's lock is left behind"

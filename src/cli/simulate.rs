@@ -85,13 +85,12 @@ pub fn run(a: &Args) -> Result<()> {
     let mut soc = Soc::new(&model, a.keep, a.seed).map_err(|e| e.context(&origin))?;
     let chunk = soc.coprocessor().map_or(64, |c| c.word_bits());
     let mut vcd_file = None;
-    if a.vcd.is_some() {
+    if let Some(path) = &a.vcd {
         let c = soc.coprocessor().ok_or_else(|| {
             Error::bad_input(format!(
                 "--vcd: {origin} is kind `software`; there is no coprocessor to trace"
             ))
         })?;
-        let path = a.vcd.as_ref().expect("checked above");
         let title = format!(
             "psoc simulate: {} ({origin}), {} host compute cycles, demand {} bits/cycle, seed {}",
             model.name, a.cycles, a.demand, a.seed

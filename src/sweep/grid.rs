@@ -375,7 +375,9 @@ mod tests {
             (grid(r#"{"masks": ["hw:/nonexistent.json"]}"#, ""), "nonexistent"),
         ];
         for (text, want) in cases {
-            let e = runs(&text).err().unwrap_or_else(|| panic!("{text} should fail"));
+            let Err(e) = runs(&text) else {
+                panic!("{text} should fail")
+            };
             assert_eq!(e.exit_code(), 2, "{e}");
             assert!(e.message.contains(want), "`{want}` not in: {e}");
         }
@@ -389,7 +391,7 @@ mod tests {
             &format!(r#"{{"keep": [0.8, 0.5], "masks": ["hw:{hw}"]}}"#),
             "",
         );
-        let e = runs(&text).err().expect("PCMOS cannot reach p = 0.5");
+        let e = runs(&text).expect_err("PCMOS cannot reach p = 0.5");
         assert!(e.message.contains("keep=0.5"), "{e}");
     }
 }
