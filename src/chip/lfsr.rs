@@ -28,7 +28,7 @@ use crate::error::{Error, Result};
 use crate::hw::LfsrParams;
 
 /// Feedback mask of the maximal-length Galois LFSR of `width_bits` (16, 32 or 64).
-pub fn feedback_mask(width_bits: u32) -> Option<u64> {
+fn feedback_mask(width_bits: u32) -> Option<u64> {
     match width_bits {
         16 => Some(0xB400),
         32 => Some(0x8020_0003),

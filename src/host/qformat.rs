@@ -156,13 +156,13 @@ const POW2_62: f64 = 4_611_686_018_427_387_904.0;
 
 /// 2^e exactly, for e in [−1022, 1023] (built from the exponent bits; no libm call).
 #[inline]
-pub fn pow2(e: i32) -> f64 {
+fn pow2(e: i32) -> f64 {
     f64::from_bits(((1023 + e) as u64) << 52)
 }
 
 /// [`shift_round`] on i64 (the accumulator path; cannot overflow: the result is smaller).
 #[inline]
-pub fn shift_round64(v: i64, sh: u32, mode: Rounding) -> i64 {
+fn shift_round64(v: i64, sh: u32, mode: Rounding) -> i64 {
     if sh == 0 {
         return v;
     }
@@ -180,7 +180,7 @@ pub fn shift_round64(v: i64, sh: u32, mode: Rounding) -> i64 {
 
 /// [`fit_bits`] on i64, for widths up to 63 bits (word widths).
 #[inline]
-pub fn fit_bits64(v: i64, bits: u32, saturate: bool) -> Fit {
+fn fit_bits64(v: i64, bits: u32, saturate: bool) -> Fit {
     let max = (1i64 << (bits - 1)) - 1;
     let min = -(1i64 << (bits - 1));
     let value = if saturate {
@@ -197,7 +197,7 @@ pub fn fit_bits64(v: i64, bits: u32, saturate: bool) -> Fit {
 
 /// `v / 2^sh` rounded by `mode` (exact integer arithmetic).
 #[inline]
-pub fn shift_round(v: i128, sh: u32, mode: Rounding) -> i128 {
+pub(crate) fn shift_round(v: i128, sh: u32, mode: Rounding) -> i128 {
     if sh == 0 {
         return v;
     }
@@ -219,7 +219,7 @@ pub fn shift_round(v: i128, sh: u32, mode: Rounding) -> i128 {
 /// Fit `v` into a signed `bits`-bit integer: clamp when `saturate`, else keep the low bits
 /// (two's-complement wrap-around).
 #[inline]
-pub fn fit_bits(v: i128, bits: u32, saturate: bool) -> Fit {
+fn fit_bits(v: i128, bits: u32, saturate: bool) -> Fit {
     let max = (1i128 << (bits - 1)) - 1;
     let min = -(1i128 << (bits - 1));
     if v >= min && v <= max {

@@ -89,7 +89,7 @@ pub fn gemm_abt(be: Backend, m: usize, n: usize, k: usize, a: &[f64], b: &[f64],
 }
 
 /// `c (m×n) = a (m×k) · b (k×n)` (the input gradient `dX = dZ·W`). `c` is overwritten.
-pub fn gemm_ab(be: Backend, m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
+pub(crate) fn gemm_ab(be: Backend, m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
     assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n);
     match be.resolve(m, n, k) {
         Backend::Nalgebra => {
@@ -104,7 +104,7 @@ pub fn gemm_ab(be: Backend, m: usize, n: usize, k: usize, a: &[f64], b: &[f64], 
 
 /// `c (m×n) += aᵀ · b` where `a` is `k×m` and `b` is `k×n` (the weight gradient
 /// `dW += dZᵀ·X`, summed over the batch of `k` samples). `c` is accumulated into.
-pub fn gemm_atb_acc(be: Backend, m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
+pub(crate) fn gemm_atb_acc(be: Backend, m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
     assert!(a.len() >= k * m && b.len() >= k * n && c.len() >= m * n);
     match be.resolve(m, n, k) {
         Backend::Nalgebra => {

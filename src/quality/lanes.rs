@@ -12,7 +12,7 @@ pub const ALL_PAIRS_MAX_LANES: usize = 128;
 
 /// Split `n_bits` cycle-major bits (bit t·L + i = lane i at cycle t) into L sequences of
 /// n_bits / L bits each, LSB-first words, zero-padded.
-pub fn split_lanes(words: &[u64], n_bits: u64, lanes: usize) -> Vec<Vec<u64>> {
+pub(crate) fn split_lanes(words: &[u64], n_bits: u64, lanes: usize) -> Vec<Vec<u64>> {
     let cycles = n_bits / lanes as u64;
     let lane_words = cycles.div_ceil(64) as usize;
     let mut out = vec![vec![0u64; lane_words]; lanes];
@@ -72,7 +72,7 @@ fn split_pext(words: &[u64], n_words: usize, per: usize, masks: &[u64], out: &mu
 }
 
 /// Ones per lane.
-pub fn lane_ones(lanes: &[Vec<u64>]) -> Vec<u64> {
+pub(crate) fn lane_ones(lanes: &[Vec<u64>]) -> Vec<u64> {
     lanes.iter().map(|l| super::bits::popcount(l)).collect()
 }
 
@@ -119,7 +119,7 @@ pub fn per_lane_bias(ones: &[u64], cycles: u64, alpha: f64) -> TestResult {
 /// r_ij = (n₁₁/n − p̂_i·p̂_j) / √(p̂_i(1−p̂_i)·p̂_j(1−p̂_j)); T = Σ n·r_ij² is χ² with one
 /// degree of freedom per pair for independent lanes. All pairs up to
 /// [`ALL_PAIRS_MAX_LANES`] lanes, neighbouring pairs beyond.
-pub fn cross_lane(lanes: &[Vec<u64>], cycles: u64, alpha: f64) -> TestResult {
+pub(crate) fn cross_lane(lanes: &[Vec<u64>], cycles: u64, alpha: f64) -> TestResult {
     let name = "cross_lane_correlation";
     let l = lanes.len();
     if l < 2 {

@@ -19,7 +19,7 @@ fn ones_in(s: Bits<'_>) -> u64 {
 }
 
 /// 2.1 Frequency (monobit).
-pub fn monobit(s: Bits<'_>, alpha: f64) -> TestResult {
+pub(crate) fn monobit(s: Bits<'_>, alpha: f64) -> TestResult {
     let name = "nist_monobit";
     if s.len < 100 {
         return TestResult::skipped(name, "needs n ≥ 100");
@@ -41,7 +41,7 @@ pub fn monobit(s: Bits<'_>, alpha: f64) -> TestResult {
 }
 
 /// 2.2 Frequency within a block.
-pub fn block_frequency(s: Bits<'_>, alpha: f64) -> TestResult {
+pub(crate) fn block_frequency(s: Bits<'_>, alpha: f64) -> TestResult {
     let name = "nist_block_frequency";
     let n = s.len;
     if n < 128 {
@@ -173,7 +173,7 @@ fn p_longest_at_most(m: usize, r: usize) -> f64 {
 }
 
 /// 2.4 Longest run of ones in a block.
-pub fn longest_run_of_ones(s: Bits<'_>, alpha: f64) -> TestResult {
+pub(crate) fn longest_run_of_ones(s: Bits<'_>, alpha: f64) -> TestResult {
     let name = "nist_longest_run";
     let n = s.len;
     let (m, lo, hi) = if n < 128 {
@@ -285,7 +285,7 @@ fn sum_c_ln_c(c: &[u64]) -> f64 {
 }
 
 /// Serial-test pattern length for n bits (0 when n is too short).
-pub fn serial_m(n: u64) -> u32 {
+fn serial_m(n: u64) -> u32 {
     if n < 2 {
         return 0;
     }
@@ -294,7 +294,7 @@ pub fn serial_m(n: u64) -> u32 {
 }
 
 /// 2.11 Serial (two p-values) and 2.12 approximate entropy, from one pass of pattern counts.
-pub fn serial_and_apen(s: Bits<'_>, alpha: f64) -> [TestResult; 3] {
+pub(crate) fn serial_and_apen(s: Bits<'_>, alpha: f64) -> [TestResult; 3] {
     let m = serial_m(s.len);
     if m < 3 {
         let why = "needs n ≥ 128";
@@ -389,7 +389,7 @@ fn cusum_p(n: i64, z: i64) -> f64 {
 }
 
 /// 2.13 Cumulative sums, forward and backward.
-pub fn cumulative_sums(s: Bits<'_>, alpha: f64) -> [TestResult; 2] {
+pub(crate) fn cumulative_sums(s: Bits<'_>, alpha: f64) -> [TestResult; 2] {
     let n = s.len;
     if n < 100 {
         let why = "needs n ≥ 100";

@@ -226,7 +226,7 @@ fn binom_pmf_row(m: usize, p: f64) -> Vec<f64> {
 }
 
 /// χ² of the ones per 64-bit block against Binomial(64, p).
-pub fn blocked_chi2(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
+pub(crate) fn blocked_chi2(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
     let name = "blocked_chi2";
     if p >= 1.0 {
         return TestResult::skipped(name, "p = 1: every block is all ones");
@@ -282,7 +282,7 @@ pub fn pairs(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
 
 /// χ² of the lengths of complete runs of `value` against the geometric law:
 /// P(length = ℓ) = r^{ℓ−1}(1 − r), r = P(bit = value).
-pub fn run_lengths(c: &SeqCounts, p: f64, value: bool, alpha: f64) -> TestResult {
+pub(crate) fn run_lengths(c: &SeqCounts, p: f64, value: bool, alpha: f64) -> TestResult {
     let name = if value { "runs_ones" } else { "runs_zeros" };
     let r = if value { p } else { 1.0 - p };
     if p >= 1.0 {

@@ -1,21 +1,10 @@
-//! Distribution functions the battery needs: normal and χ² tails, exact binomial tails and the
+//! Distribution functions the battery needs: χ² tails, exact binomial tails and the
 //! Clopper–Pearson interval, and a χ² goodness-of-fit with pooling of sparse cells.
 
-use statrs::function::erf::erfc;
 use statrs::function::gamma::{gamma_ur, ln_gamma};
 
-/// Upper tail of the standard normal, P(Z > z).
-pub fn normal_sf(z: f64) -> f64 {
-    0.5 * erfc(z / std::f64::consts::SQRT_2)
-}
-
-/// Two-sided normal p-value, P(|Z| > |z|).
-pub fn normal_two_sided(z: f64) -> f64 {
-    erfc(z.abs() / std::f64::consts::SQRT_2).min(1.0)
-}
-
 /// Upper tail of χ² with `dof` degrees of freedom at `x` (igamc(dof/2, x/2)).
-pub fn chi2_sf(x: f64, dof: f64) -> f64 {
+pub(crate) fn chi2_sf(x: f64, dof: f64) -> f64 {
     if x.is_nan() || x <= 0.0 {
         return 1.0;
     }
@@ -39,7 +28,7 @@ fn ln_pmf(n: u64, k: u64, p: f64) -> f64 {
 /// P(X ≤ k) for X ~ Binomial(n, p), summed exactly from the probability mass function
 /// (outward from k until the terms vanish), so it is accurate for n up to 2⁴⁰ and in the far
 /// tails where normal approximations fail. Cost O(√(n·p·(1−p))) terms.
-pub fn binom_cdf(n: u64, k: u64, p: f64) -> f64 {
+fn binom_cdf(n: u64, k: u64, p: f64) -> f64 {
     if k >= n || p <= 0.0 {
         return 1.0;
     }
@@ -70,7 +59,7 @@ pub fn binom_cdf(n: u64, k: u64, p: f64) -> f64 {
 }
 
 /// P(X ≥ k) for X ~ Binomial(n, p), exact as [`binom_cdf`].
-pub fn binom_sf_ge(n: u64, k: u64, p: f64) -> f64 {
+fn binom_sf_ge(n: u64, k: u64, p: f64) -> f64 {
     if k == 0 || p >= 1.0 {
         return 1.0;
     }
@@ -111,7 +100,7 @@ pub fn binom_two_sided(n: u64, k: u64, p: f64) -> f64 {
 
 /// Clopper–Pearson (exact) confidence interval for a binomial proportion at confidence
 /// 1 − `alpha`, found by bisection on the exact tails. Returns (lower, upper).
-pub fn clopper_pearson(n: u64, k: u64, alpha: f64) -> (f64, f64) {
+pub(crate) fn clopper_pearson(n: u64, k: u64, alpha: f64) -> (f64, f64) {
     if n == 0 {
         return (0.0, 1.0);
     }
@@ -160,7 +149,7 @@ pub struct Gof {
 /// Adjacent cells are pooled, left to right, until each pooled cell expects at least 5
 /// counts (the usual validity rule); a remainder joins the last cell. `None` when fewer than
 /// two cells remain (too little data for the test).
-pub fn chi2_gof(observed: &[u64], probs: &[f64]) -> Option<Gof> {
+pub(crate) fn chi2_gof(observed: &[u64], probs: &[f64]) -> Option<Gof> {
     debug_assert_eq!(observed.len(), probs.len());
     let total: u64 = observed.iter().sum();
     if total == 0 {
@@ -232,7 +221,9 @@ mod tests {
         let sd = (n as f64 * p * (1.0 - p)).sqrt();
         let k = (n as f64 * p + 3.0 * sd) as u64;
         let t = binom_sf_ge(n, k, p);
-        assert!((t - normal_sf(3.0)).abs() < 2e-5, "{t}");
+        // P(Z > 3) of the standard normal.
+        let normal_sf_3 = 0.5 * statrs::function::erf::erfc(3.0 / std::f64::consts::SQRT_2);
+        assert!((t - normal_sf_3).abs() < 2e-5, "{t}");
         assert!((binom_two_sided(n, n / 2, p) - 1.0).abs() < 1e-3);
     }
 

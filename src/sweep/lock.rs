@@ -96,13 +96,13 @@ pub enum Attempt {
 
 /// Read the owner of the lock at `path`; `None` when absent. An unreadable or garbled lock
 /// (which the link-into-place of [`try_lock`] never leaves) counts as dead.
-pub fn owner(path: &Path) -> Option<Option<Owner>> {
+pub(crate) fn owner(path: &Path) -> Option<Option<Owner>> {
     let text = std::fs::read_to_string(path).ok()?;
     Some(serde_json::from_str(&text).ok())
 }
 
 /// Try to take the lock of the run folder `dir`.
-pub fn try_lock(dir: &Path) -> Result<Attempt> {
+pub(crate) fn try_lock(dir: &Path) -> Result<Attempt> {
     let path = dir.join(LOCK_FILE);
     for _ in 0..3 {
         // The lock appears with its content at once: written to a private file, then

@@ -22,7 +22,7 @@ pub struct SlurmOptions {
 }
 
 /// Indices as Slurm's `--array` list: `0-3,5,7-9`.
-pub fn array_list(idx: &[usize]) -> String {
+fn array_list(idx: &[usize]) -> String {
     let mut parts = Vec::new();
     let mut i = 0;
     while i < idx.len() {

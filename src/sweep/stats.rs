@@ -20,7 +20,7 @@ pub fn mean_sd(v: &[f64]) -> (f64, f64, usize) {
 }
 
 /// The q-quantile of Student's t with `df` degrees of freedom (NaN when df ≤ 0).
-pub fn t_quantile(q: f64, df: f64) -> f64 {
+fn t_quantile(q: f64, df: f64) -> f64 {
     if df.is_nan() || df <= 0.0 {
         return f64::NAN;
     }

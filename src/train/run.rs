@@ -75,7 +75,7 @@ mod stream {
 
 /// A seed for stream `stream` of epoch `epoch` of a run seeded `seed` (SplitMix64 mixing,
 /// so nearby inputs give unrelated seeds).
-pub fn derive_seed(seed: u64, epoch: u64, stream: u64) -> u64 {
+fn derive_seed(seed: u64, epoch: u64, stream: u64) -> u64 {
     let mut z = seed;
     for v in [epoch, stream] {
         z = splitmix(z ^ splitmix(v.wrapping_add(0x632b_e59b_d9b4_e019)));
@@ -1022,7 +1022,7 @@ impl Run {
 
 /// 1 − Var(returns − predictions)/Var(returns) (rllab's `explained_variance_1d`; 1 when
 /// the returns are constant and predicted exactly, 0 when they are constant but not).
-pub fn explained_variance(pred: &[f64], y: &[f64]) -> f64 {
+fn explained_variance(pred: &[f64], y: &[f64]) -> f64 {
     let (_, sy, _, _) = stats(y);
     let d: Vec<f64> = y.iter().zip(pred).map(|(a, b)| a - b).collect();
     let (_, sd, _, _) = stats(&d);
