@@ -328,3 +328,141 @@ fn sweep_flux_writes_csv_and_svg_over_two_decades() {
     assert!(svg.contains("pcmos-sa1100 measured"));
     assert!(out.join("gamma_vs_flux.json").exists() && out.join("config.json").exists());
 }
+
+/// The actor workload: Γ by eq. 4 beside eq. 5 for the shipped architectures; with a free
+/// coprocessor that never stalls they agree closely (the gap is the coprocessor's energy and
+/// the bus); `--from-run` reads a run's actor; `--sweep-keep` marks the keep rates PCMOS cannot
+/// serve; bad options exit 2 naming the option.
+#[test]
+fn actor_workload_cli() {
+    let d = tempfile::tempdir().unwrap();
+    let hw: Vec<String> = [
+        "software-baseline.json",
+        "cmos-lfsr.json",
+        "pcmos-sa1100.json",
+        "pcmos-modern.json",
+    ]
+    .iter()
+    .map(|f| hw_path(f).display().to_string())
+    .collect();
+    let mut args = vec![
+        "epp",
+        "--workload",
+        "actor",
+        "--forwards",
+        "3000",
+        "--json",
+        "--sweep-keep",
+        "0.5,0.8",
+    ];
+    for h in &hw {
+        args.extend(["--hw", h.as_str()]);
+    }
+    args.extend(["--out", d.path().to_str().unwrap()]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rs = j["results"].as_array().unwrap();
+    assert_eq!(rs.len(), 4);
+    for r in rs {
+        assert_eq!(r["mask_bits_per_forward"], 11, "input dropout of 11 observations");
+        let (g4, g5) = (r["gamma_eq4"].as_f64().unwrap(), r["gamma_eq5"].as_f64().unwrap());
+        // Within 1%: at this small flux the coprocessor's own cost is a small correction.
+        assert!(
+            (g4 / g5 - 1.0).abs() < 0.01,
+            "{}: eq.4 {g4} vs eq.5 {g5}",
+            r["architecture"]
+        );
+    }
+    assert_eq!(
+        rs[0]["gamma_eq4"], 1.0,
+        "the software baseline is its own baseline"
+    );
+    // PCMOS cannot make p = 1/2; LFSR comparators can.
+    let sw = j["keep_sweep"].as_array().unwrap();
+    let find = |a: &str, k: f64| {
+        sw.iter()
+            .find(|x| x["architecture"] == a && x["keep_asked"] == k)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(find("pcmos-sa1100", 0.5)["servable"], false);
+    assert_eq!(find("pcmos-sa1100", 0.8)["servable"], true);
+    for f in [
+        "actor.json",
+        "actor.csv",
+        "config.json",
+        "keep_sweep.csv",
+        "keep_sweep_gamma.svg",
+        "keep_sweep_energy_per_bit.svg",
+    ] {
+        assert!(d.path().join(f).exists(), "{f}");
+    }
+    let csv = std::fs::read_to_string(d.path().join("actor.csv")).unwrap();
+    assert!(csv.starts_with(
+        "architecture,kind,keep_p,mask_bits_per_forward,host_cycles_per_forward,flux_bits_per_cycle,gamma_eq4"
+    ));
+
+    // --from-run: a Pendulum-v1 run's actor is 3 -> 32,32 -> 1 with dropout at hidden1.
+    let runp = d.path().join("run");
+    let t = run(&[
+        "train",
+        "--env",
+        "Pendulum-v1",
+        "--epochs",
+        "1",
+        "--epoch-length",
+        "100",
+        "--min-pool-size",
+        "100",
+        "--eval-samples",
+        "100",
+        "--keep",
+        "0.9",
+        "--dropout-at",
+        "hidden1",
+        "--plain",
+        "--out",
+        runp.to_str().unwrap(),
+    ]);
+    assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
+    let o = run(&[
+        "epp",
+        "--workload",
+        "actor",
+        "--from-run",
+        runp.to_str().unwrap(),
+        "--forwards",
+        "1000",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["workload"]["layers"], json!([3, 32, 32, 1]));
+    assert_eq!(j["workload"]["dropout_at"], json!([1]));
+    assert_eq!(j["workload"]["keep"], 0.9);
+    assert_eq!(j["results"][0]["mask_bits_per_forward"], 32);
+
+    for (bad, name) in [
+        (
+            vec!["epp", "--workload", "actor", "--layers", "11,0,3"],
+            "--layers",
+        ),
+        (vec!["epp", "--workload", "actor", "--keep", "1.5"], "--keep"),
+        (
+            vec!["epp", "--workload", "actor", "--dropout-at", "hidden7"],
+            "hidden7",
+        ),
+        (
+            vec!["epp", "--workload", "actor", "--sweep-keep", "0.8,x"],
+            "--sweep-keep",
+        ),
+        (vec!["epp", "--workload", "actor", "--sweep-flux"], "--sweep-flux"),
+        (vec!["epp", "--forwards", "10"], "--forwards"),
+    ] {
+        let o = run(&bad);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {e}");
+        assert!(e.contains(name), "{bad:?}: {e}");
+    }
+}

@@ -53,6 +53,34 @@ pub struct Args {
     /// Sweep points per decade of flux.
     #[arg(long = "flux-per-decade", default_value_t = 4)]
     pub flux_per_decade: u32,
+    /// The workload: `synthetic` (R requests of B bits after H host cycles) or `actor` (the
+    /// dropout actor's forward passes on the fixed-point host).
+    #[arg(long, value_enum, default_value_t = WorkloadKind::Synthetic)]
+    pub workload: WorkloadKind,
+    /// Actor: widths input, hidden…, output. Default 11,32,32,3 (Hopper-v5's DDPG actor).
+    #[arg(long, value_name = "W,W,…")]
+    pub layers: Option<String>,
+    /// Actor: dropout positions, `input`, `hidden1`, … or `none`. Default input.
+    #[arg(long = "dropout-at", value_name = "POS,…")]
+    pub dropout_at: Option<String>,
+    /// Actor: forward passes per architecture. Default 100000.
+    #[arg(long, value_name = "N")]
+    pub forwards: Option<u64>,
+    /// Actor: take the layers, dropout positions and keep p from a training run's config.json.
+    #[arg(long = "from-run", value_name = "DIR")]
+    pub from_run: Option<PathBuf>,
+    /// Actor: run at each of these keep probabilities and show how Γ, the energy per mask bit
+    /// and the stall fraction move (P1,P2,…).
+    #[arg(long = "sweep-keep", value_name = "P,P,…")]
+    pub sweep_keep: Option<String>,
+}
+
+/// What `psoc epp` measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WorkloadKind {
+    Synthetic,
+    Actor,
 }
 
 /// A loaded architecture: model, source text, where it came from.
@@ -138,7 +166,7 @@ fn write_common(out: &Path, archs: &[Arch], a: &Args, settings: serde_json::Valu
     let config = json!({
         "program": "psoc",
         "version": env!("CARGO_PKG_VERSION"),
-        "command": if a.sweep_flux { "epp --sweep-flux" } else { "epp" },
+        "command": if a.sweep_flux { "epp --sweep-flux" } else if a.workload == WorkloadKind::Actor { "epp --workload actor" } else { "epp" },
         "seed": a.seed,
         "keep_p": a.keep,
         "settings": settings,
@@ -149,6 +177,20 @@ fn write_common(out: &Path, archs: &[Arch], a: &Args, settings: serde_json::Valu
 
 pub fn run(a: &Args) -> Result<()> {
     let archs = load_all(&a.hw)?;
+    if a.workload == WorkloadKind::Actor {
+        return run_actor(a, &archs);
+    }
+    for (set, name) in [
+        (a.layers.is_some(), "--layers"),
+        (a.dropout_at.is_some(), "--dropout-at"),
+        (a.forwards.is_some(), "--forwards"),
+        (a.from_run.is_some(), "--from-run"),
+        (a.sweep_keep.is_some(), "--sweep-keep"),
+    ] {
+        if set {
+            return Err(Error::bad_input(format!("{name}: only with --workload actor")));
+        }
+    }
     if a.sweep_flux {
         return run_sweep(a, &archs);
     }
@@ -537,6 +579,378 @@ fn run_sweep(a: &Args, archs: &[Arch]) -> Result<()> {
             println!(
                 "\nwritten: {}/{{gamma_vs_flux.csv, gamma_vs_flux.json, gamma_vs_flux.svg, config.json, resolved/}}",
                 out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The actor workload from the options, or from a training run's config.json.
+fn actor_workload(a: &Args) -> Result<epp::actor::ActorWorkload> {
+    use crate::train::TrainConfig;
+    let (layers, dropout_at, keep) = if let Some(dir) = &a.from_run {
+        for (set, name) in [
+            (a.layers.is_some(), "--layers"),
+            (a.dropout_at.is_some(), "--dropout-at"),
+            (a.keep.is_some(), "--keep"),
+        ] {
+            if set {
+                return Err(Error::bad_input(format!(
+                    "{name}: not with --from-run (the run's config.json sets it)"
+                )));
+            }
+        }
+        let p = dir.join("config.json");
+        let text = std::fs::read_to_string(&p).map_err(|e| Error::io_read(&p, e))?;
+        let cfg = TrainConfig::resolve(Some((&text, &p.display().to_string())), &[])?;
+        let env = crate::env::make_task(&cfg.env).map_err(|e| e.context(p.display().to_string()))?;
+        let mut layers = vec![env.obs_dim()];
+        layers.extend_from_slice(cfg.actor_hidden());
+        layers.push(env.action_dim());
+        let pos = crate::nn::parse_positions(&cfg.dropout_at, cfg.actor_hidden().len())
+            .map_err(|e| e.context(format!("{}: dropout_at", p.display())))?;
+        (layers, pos, cfg.keep)
+    } else {
+        let layers = match &a.layers {
+            Some(t) => crate::cli::host::parse_layers(t)?,
+            None => epp::actor::DEFAULT_LAYERS.to_vec(),
+        };
+        let pos = crate::nn::parse_positions(
+            a.dropout_at.as_deref().unwrap_or("input"),
+            layers.len().saturating_sub(2),
+        )
+        .map_err(|e| e.context("--dropout-at"))?;
+        (layers, pos, a.keep.unwrap_or(epp::actor::DEFAULT_KEEP))
+    };
+    Ok(epp::actor::ActorWorkload {
+        layers,
+        dropout_at,
+        keep,
+        forwards: a.forwards.unwrap_or(epp::actor::DEFAULT_FORWARDS),
+        seed: a.seed,
+    })
+}
+
+fn parse_keeps(t: &str) -> Result<Vec<f64>> {
+    t.split(',')
+        .map(|p| {
+            let v: f64 = p.trim().parse().map_err(|_| {
+                Error::bad_input(format!(
+                    "--sweep-keep: `{p}` is not a number; valid: P,P,… in (0, 1]"
+                ))
+            })?;
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(Error::out_of_range("--sweep-keep", v, "(0, 1]"));
+            }
+            Ok(v)
+        })
+        .collect()
+}
+
+const ACTOR_COLUMNS: [&str; 22] = [
+    "architecture",
+    "kind",
+    "keep_p",
+    "mask_bits_per_forward",
+    "host_cycles_per_forward",
+    "flux_bits_per_cycle",
+    "gamma_eq4",
+    "gamma_eq5",
+    "energy_per_forward_j",
+    "time_per_forward_s",
+    "baseline_energy_per_forward_j",
+    "baseline_time_per_forward_s",
+    "energy_compute_j",
+    "energy_mask_bits_j",
+    "energy_bus_j",
+    "energy_stalls_j",
+    "energy_leakage_j",
+    "time_bus_s",
+    "time_stalls_s",
+    "energy_per_mask_bit_j",
+    "stall_fraction",
+    "host_saturations",
+];
+
+fn actor_row(r: &epp::actor::ActorEpp) -> Vec<String> {
+    let s = &r.energy_split_j;
+    let t = &r.time_split_s;
+    vec![
+        r.architecture.clone(),
+        format!("{:?}", r.kind).to_lowercase(),
+        csv_num(Some(r.keep_p)),
+        r.mask_bits_per_forward.to_string(),
+        r.host_cycles_per_forward.to_string(),
+        csv_num(Some(r.flux)),
+        csv_num(r.gamma_eq4),
+        csv_num(r.gamma_eq5),
+        csv_num(Some(r.energy_per_forward_j)),
+        csv_num(Some(r.time_per_forward_s)),
+        csv_num(Some(r.baseline_energy_per_forward_j)),
+        csv_num(Some(r.baseline_time_per_forward_s)),
+        csv_num(Some(s.compute)),
+        csv_num(Some(s.mask_bits)),
+        csv_num(Some(s.bus)),
+        csv_num(Some(s.stalls)),
+        csv_num(Some(s.leakage)),
+        csv_num(Some(t.bus)),
+        csv_num(Some(t.stalls)),
+        csv_num(Some(r.energy_per_mask_bit_j).filter(|v| !v.is_nan())),
+        csv_num(Some(r.stall_fraction)),
+        r.saturations.to_string(),
+    ]
+}
+
+fn actor_text(w: &epp::actor::ActorWorkload, rs: &[epp::actor::ActorEpp]) -> String {
+    let pos: Vec<String> = w
+        .dropout_at
+        .iter()
+        .map(|&k| crate::nn::position_name(k))
+        .collect();
+    let mut out = format!(
+        "actor workload: layers {:?}, dropout at {}, keep {}, {} forward passes, seed {}\n\n",
+        w.layers,
+        if pos.is_empty() {
+            "none".into()
+        } else {
+            pos.join(",")
+        },
+        w.keep,
+        w.forwards,
+        w.seed
+    );
+    let rows: Vec<Vec<String>> = rs
+        .iter()
+        .map(|r| {
+            let s = &r.energy_split_j;
+            vec![
+                r.architecture.clone(),
+                format!("{:.4}", r.keep_p),
+                r.mask_bits_per_forward.to_string(),
+                r.host_cycles_per_forward.to_string(),
+                report::eng_sig(r.flux, "", 4),
+                opt_eng(r.gamma_eq4),
+                opt_eng(r.gamma_eq5),
+                eng(r.energy_per_forward_j, "J"),
+                eng(r.time_per_forward_s, "s"),
+                eng(s.compute, "J"),
+                eng(s.mask_bits, "J"),
+                eng(s.bus, "J"),
+                eng(s.stalls, "J"),
+                eng(s.leakage, "J"),
+                if r.energy_per_mask_bit_j.is_nan() {
+                    "n/a".into()
+                } else {
+                    eng(r.energy_per_mask_bit_j, "J")
+                },
+                eng(r.stall_fraction, ""),
+            ]
+        })
+        .collect();
+    out += &report::render_table(
+        &[
+            "architecture",
+            "keep p",
+            "bits/fwd",
+            "cycles/fwd",
+            "F",
+            "Γ eq.4",
+            "Γ eq.5",
+            "energy/fwd",
+            "time/fwd",
+            "compute",
+            "mask bits",
+            "bus",
+            "stalls",
+            "leakage",
+            "J per mask bit",
+            "stall frac",
+        ],
+        &rows,
+    );
+    out
+}
+
+fn run_actor(a: &Args, archs: &[Arch]) -> Result<()> {
+    if a.sweep_flux || a.requests.is_some() || a.bits.is_some() || a.host_cycles.is_some() {
+        return Err(Error::bad_input(
+            "--sweep-flux, --requests, --bits and --host-cycles belong to --workload synthetic; the actor workload's flux is its own (mask bits / host cycles per forward)",
+        ));
+    }
+    let w = actor_workload(a)?;
+    crate::host::run::validate(&crate::host::run::RunConfig {
+        layers: w.layers.clone(),
+        keep: w.keep,
+        dropout_at: w.dropout_at.clone(),
+        forwards: w.forwards,
+        masks: crate::host::run::MaskMode::Ideal,
+        seed: w.seed,
+    })?;
+    let keeps = a.sweep_keep.as_deref().map(parse_keeps).transpose()?;
+    let mut results = Vec::new();
+    for arch in archs {
+        results.push(epp::actor::evaluate(&arch.model, &w).map_err(|e| e.context(&arch.origin))?);
+    }
+    let mut sweep = Vec::new();
+    if let Some(ks) = &keeps {
+        for arch in archs {
+            for &k in ks {
+                let wk = epp::actor::ActorWorkload { keep: k, ..w.clone() };
+                // A keep the architecture cannot serve (PCMOS at ½ or 1) is a gap in its curve.
+                match epp::actor::evaluate(&arch.model, &wk) {
+                    Ok(r) => sweep.push((arch.model.name.clone(), k, Some(r))),
+                    Err(e) if e.exit_code() == 2 => {
+                        eprintln!(
+                            "note: {}: keep {k}: {}",
+                            arch.model.name,
+                            e.message.lines().next().unwrap_or("")
+                        );
+                        sweep.push((arch.model.name.clone(), k, None));
+                    }
+                    Err(e) => return Err(e.context(&arch.origin)),
+                }
+            }
+        }
+    }
+    let sweep_json: Vec<serde_json::Value> = sweep
+        .iter()
+        .map(|(n, k, r)| match r {
+            Some(r) => json!({ "architecture": n, "keep_asked": k, "servable": true, "keep_p": r.keep_p,
+                               "gamma_eq4": r.gamma_eq4, "gamma_eq5": r.gamma_eq5,
+                               "energy_per_mask_bit_j": Some(r.energy_per_mask_bit_j).filter(|v| !v.is_nan()),
+                               "stall_fraction": r.stall_fraction }),
+            None => json!({ "architecture": n, "keep_asked": k, "servable": false }),
+        })
+        .collect();
+    let doc = json!({ "workload": w, "results": results, "keep_sweep": sweep_json });
+    if a.json {
+        println!("{}", to_pretty(&doc)?);
+    } else {
+        print!("{}", actor_text(&w, &results));
+        if !sweep.is_empty() {
+            let rows: Vec<Vec<String>> = sweep
+                .iter()
+                .map(|(n, k, r)| match r {
+                    Some(r) => vec![
+                        n.clone(),
+                        k.to_string(),
+                        format!("{:.4}", r.keep_p),
+                        opt_eng(r.gamma_eq4),
+                        opt_eng(r.gamma_eq5),
+                        if r.energy_per_mask_bit_j.is_nan() {
+                            "n/a".into()
+                        } else {
+                            eng(r.energy_per_mask_bit_j, "J")
+                        },
+                        eng(r.stall_fraction, ""),
+                    ],
+                    None => vec![
+                        n.clone(),
+                        k.to_string(),
+                        "cannot serve".into(),
+                        "".into(),
+                        "".into(),
+                        "".into(),
+                        "".into(),
+                    ],
+                })
+                .collect();
+            println!();
+            print!(
+                "{}",
+                report::render_table(
+                    &[
+                        "architecture",
+                        "keep asked",
+                        "keep p",
+                        "Γ eq.4",
+                        "Γ eq.5",
+                        "J per mask bit",
+                        "stall frac"
+                    ],
+                    &rows
+                )
+            );
+        }
+    }
+    if let Some(out) = &a.out {
+        report::write_json(&out.join("actor.json"), &doc)?;
+        let mut csv = csv_line(&ACTOR_COLUMNS);
+        for r in &results {
+            csv += &csv_line(&actor_row(r));
+        }
+        report::write_atomic(&out.join("actor.csv"), csv.as_bytes())?;
+        if !sweep.is_empty() {
+            let mut c = csv_line(&[
+                "architecture",
+                "keep_asked",
+                "keep_p",
+                "gamma_eq4",
+                "gamma_eq5",
+                "energy_per_mask_bit_j",
+                "stall_fraction",
+            ]);
+            for (n, k, r) in &sweep {
+                c += &match r {
+                    Some(r) => csv_line(&[
+                        n.clone(),
+                        csv_num(Some(*k)),
+                        csv_num(Some(r.keep_p)),
+                        csv_num(r.gamma_eq4),
+                        csv_num(r.gamma_eq5),
+                        csv_num(Some(r.energy_per_mask_bit_j).filter(|v| !v.is_nan())),
+                        csv_num(Some(r.stall_fraction)),
+                    ]),
+                    None => csv_line(&[
+                        n.clone(),
+                        csv_num(Some(*k)),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                    ]),
+                };
+            }
+            report::write_atomic(&out.join("keep_sweep.csv"), c.as_bytes())?;
+            let line = |f: &dyn Fn(&epp::actor::ActorEpp) -> Option<f64>| -> Vec<report::Line> {
+                archs
+                    .iter()
+                    .map(|x| report::Line {
+                        name: x.model.name.clone(),
+                        points: sweep
+                            .iter()
+                            .filter(|(n, _, _)| *n == x.model.name)
+                            .filter_map(|(_, k, r)| r.as_ref().and_then(|r| f(r).map(|v| (*k, v))))
+                            .collect(),
+                    })
+                    .collect()
+            };
+            let g = report::lines_svg(
+                &line(&|r| r.gamma_eq4),
+                "Γ (eq. 4) of the actor workload against keep p",
+                "keep probability p",
+                "Γ, eq. 4",
+            )?;
+            report::write_atomic(&out.join("keep_sweep_gamma.svg"), g.as_bytes())?;
+            let e = report::lines_svg(
+                &line(&|r| Some(r.energy_per_mask_bit_j).filter(|v| v.is_finite())),
+                "energy per mask bit of the actor workload against keep p",
+                "keep probability p",
+                "J per mask bit",
+            )?;
+            report::write_atomic(&out.join("keep_sweep_energy_per_bit.svg"), e.as_bytes())?;
+        }
+        write_common(out, archs, a, json!({ "workload": "actor", "actor": w }))?;
+        if !a.json {
+            println!(
+                "\nwritten: {}/{{actor.json, actor.csv, config.json, resolved/{}}}",
+                out.display(),
+                if sweep.is_empty() {
+                    ""
+                } else {
+                    ", keep_sweep.csv, keep_sweep_*.svg"
+                }
             );
         }
     }

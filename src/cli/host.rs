@@ -141,6 +141,7 @@ pub fn human(r: &RunReport, origin: &str) -> String {
         match r.masks {
             MaskMode::Ideal => "ideal",
             MaskMode::Hw => "hw",
+            MaskMode::Software => "software",
         },
         r.forwards,
         r.seed

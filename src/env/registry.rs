@@ -4,6 +4,8 @@
 use super::half_cheetah::{HalfCheetah, HalfCheetahParams};
 #[cfg(feature = "mujoco")]
 use super::hopper::{Hopper, HopperParams};
+use super::pendulum::{self, Pendulum};
+use super::point_mass::{self, PointMass, PointMassParams};
 use super::task::Env;
 use crate::error::{Error, Result};
 
@@ -31,6 +33,20 @@ pub fn make(name: &str) -> Result<Box<dyn Env + Send>> {
     } else {
         Err(unknown_env(name))
     }
+}
+
+/// Every task a run can use: the MuJoCo ones and the built-in PointMass and Pendulum-v1.
+pub const TASKS: [&str; 4] = ["Hopper-v5", "HalfCheetah-v5", point_mass::NAME, pendulum::NAME];
+
+/// Build any of [`TASKS`] with its defaults.
+pub fn make_task(name: &str) -> Result<Box<dyn Env + Send>> {
+    if name == point_mass::NAME {
+        return Ok(Box::new(PointMass::new(PointMassParams::default())?));
+    }
+    if name == pendulum::NAME {
+        return Ok(Box::new(Pendulum::new(0)));
+    }
+    make(name).map_err(|e| e.context(format!("--env (valid: {})", TASKS.join(", "))))
 }
 
 fn unknown_env(name: &str) -> Error {

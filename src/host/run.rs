@@ -36,6 +36,9 @@ pub enum MaskMode {
     Ideal,
     /// The architecture's generator through the host's "take n bits" interface.
     Hw,
+    /// The architecture's host making the bits in software at the architecture's keep p
+    /// (the baseline β of eq. 4).
+    Software,
 }
 
 /// Configuration of a run.
@@ -148,6 +151,7 @@ pub fn run(model: &HwModel, cfg: &RunConfig) -> Result<RunReport> {
             StreamId { run: 0, index: 1 },
         )?),
         MaskMode::Hw => Box::new(Hardware::new(model, Some(cfg.keep), cfg.seed)?),
+        MaskMode::Software => Box::new(Hardware::software_baseline(model, cfg.keep, cfg.seed)?),
     };
     let mut host_ledger = Ledger::new(host_period_s);
     for _ in 0..cfg.forwards {

@@ -42,6 +42,19 @@ impl Hardware {
         })
     }
 
+    /// The software baseline β of `model`: its host making the bits itself at `keep_p`, with
+    /// the software RNG's cycles and energy in the ledger (the other side of eq. 4).
+    pub fn software_baseline(model: &HwModel, keep_p: f64, seed: u64) -> Result<Hardware> {
+        let soc = Soc::software(model, keep_p, seed)
+            .map_err(|e| e.context(format!("baseline of `{}`", model.name)))?;
+        Ok(Hardware {
+            soc,
+            lanes: 1,
+            name: format!("{} (software baseline)", model.name),
+            scratch: vec![0; 1],
+        })
+    }
+
     /// Lanes of the architecture (bits per coprocessor cycle; 1 for the software baseline).
     pub fn lanes(&self) -> u32 {
         self.lanes

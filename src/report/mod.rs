@@ -11,4 +11,4 @@ pub mod plot;
 
 pub use files::{AtomicFile, sha256_hex, write_atomic, write_json};
 pub use format::{csv_field, csv_line, csv_num, eng, eng_sig, render_table};
-pub use plot::{GammaSeries, gamma_vs_flux_svg};
+pub use plot::{GammaSeries, Line, gamma_vs_flux_svg, lines_svg};

@@ -1,4 +1,5 @@
-//! SVG plots (plotters, SVG backend): the Γ-vs-flux figure, the analogue of the paper's Figure 5.
+//! SVG plots (plotters, SVG backend): the Γ-vs-flux figure (the analogue of the paper's Figure 5)
+//! and plain line plots.
 
 use super::format::eng;
 use crate::error::{Error, Result};
@@ -153,4 +154,90 @@ pub fn gamma_vs_flux_svg(series: &[GammaSeries], title: &str) -> Result<String> 
         root.present().map_err(|e| plot_err(e.to_string()))?;
     }
     Ok(svg)
+}
+
+/// One named line of an [`lines_svg`] plot.
+#[derive(Debug, Clone)]
+pub struct Line {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A plain line plot (linear axes, markers on the points): e.g. Γ or the energy per bit
+/// against the keep probability. Points with a non-finite coordinate are left out.
+pub fn lines_svg(lines: &[Line], title: &str, x_desc: &str, y_desc: &str) -> Result<String> {
+    use plotters::prelude::*;
+    let err = |e: String| Error::internal(format!("plot `{title}`: {e}"));
+    let pts = || {
+        lines
+            .iter()
+            .flat_map(|l| l.points.iter())
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+    };
+    let (x0, x1) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+        (a.0.min(p.0), a.1.max(p.0))
+    });
+    let (y0, y1) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+        (a.0.min(p.1), a.1.max(p.1))
+    });
+    if !x0.is_finite() || !y0.is_finite() {
+        return Err(err("no finite points".into()));
+    }
+    let (xp, yp) = (
+        ((x1 - x0) * 0.05).max(1e-9),
+        ((y1 - y0) * 0.08).max(y1.abs() * 0.05 + 1e-30),
+    );
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+    ];
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0 - xp)..(x1 + xp), (y0 - yp)..(y1 + yp))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .y_label_formatter(&|y| eng(*y, ""))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (i, l) in lines.iter().enumerate() {
+            let col = colours[i % colours.len()];
+            let p: Vec<(f64, f64)> = l
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            chart
+                .draw_series(LineSeries::new(p.clone(), col.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?
+                .label(l.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+            chart
+                .draw_series(p.into_iter().map(|q| Circle::new(q, 3, col.filled())))
+                .map_err(|e| err(e.to_string()))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(s)
 }

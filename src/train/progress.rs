@@ -164,17 +164,31 @@ mod tests {
         let mut t = Progress::new(&p, &["Epoch", "AverageReturn", "EnvSteps"]);
         t.push(&[0.0, f64::NAN, 1000.0]).unwrap();
         t.push(&[1.0, 12.5, 2000.0]).unwrap();
-        assert_eq!(std::fs::read_to_string(&p).unwrap(), "Epoch,AverageReturn,EnvSteps\n0,nan,1000\n1,12.5,2000\n");
+        assert_eq!(
+            std::fs::read_to_string(&p).unwrap(),
+            "Epoch,AverageReturn,EnvSteps\n0,nan,1000\n1,12.5,2000\n"
+        );
         let r = Progress::reopen(&p, &["Epoch", "AverageReturn", "EnvSteps"], 1).unwrap();
         assert_eq!(r.len(), 1);
         let e = Progress::reopen(&p, &["Epoch", "MaxReturn", "EnvSteps"], 1).unwrap_err();
-        assert!(e.message.contains("progress.csv") && e.message.contains("column 2") && e.message.contains("AverageReturn"), "{e}");
+        assert!(
+            e.message.contains("progress.csv")
+                && e.message.contains("column 2")
+                && e.message.contains("AverageReturn"),
+            "{e}"
+        );
         let e = Progress::reopen(&p, &["Epoch", "AverageReturn", "EnvSteps", "X"], 1).unwrap_err();
-        assert!(e.message.contains("column 4") && e.message.contains("(missing)"), "{e}");
+        assert!(
+            e.message.contains("column 4") && e.message.contains("(missing)"),
+            "{e}"
+        );
         let e = Progress::reopen(&p, &["Epoch", "AverageReturn", "EnvSteps"], 3).unwrap_err();
         assert!(e.message.contains("holds 2 rows"), "{e}");
         std::fs::write(&p, "Epoch,AverageReturn\n0,abc\n").unwrap();
         let e = read(&p).unwrap_err();
-        assert!(e.message.contains("AverageReturn") && e.message.contains("abc"), "{e}");
+        assert!(
+            e.message.contains("AverageReturn") && e.message.contains("abc"),
+            "{e}"
+        );
     }
 }

@@ -39,7 +39,6 @@ use super::acting::{Acting, MaskPlan};
 use super::config::{Algo, MaskSpec, TrainConfig};
 use super::progress::Progress;
 use crate::env::Env;
-use crate::env::point_mass::{PointMass, PointMassParams};
 use crate::error::{Error, Result};
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, Replay, StreamId};
 use crate::nn::{Dropout, Masks, Mlp, Tape, parse_positions};
@@ -59,7 +58,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Names of the environments `psoc train` accepts.
-pub const TRAIN_ENVS: [&str; 4] = ["Hopper-v5", "HalfCheetah-v5", "PointMass", "Pendulum-v1"];
+pub const TRAIN_ENVS: [&str; 4] = crate::env::TASKS;
 
 /// Random streams of an epoch (the third argument of [`derive_seed`]).
 mod stream {
@@ -90,15 +89,9 @@ fn splitmix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Build an environment by name: `PointMass`, or a MuJoCo task through [`crate::env::make`].
+/// Build an environment by name (any of [`TRAIN_ENVS`]).
 pub fn make_env(name: &str) -> Result<Box<dyn Env + Send>> {
-    if name == crate::env::point_mass::NAME {
-        return Ok(Box::new(PointMass::new(PointMassParams::default())?));
-    }
-    if name == crate::env::pendulum::NAME {
-        return Ok(Box::new(crate::env::pendulum::Pendulum::new(0)));
-    }
-    crate::env::make(name).map_err(|e| e.context(format!("--env (valid: {})", TRAIN_ENVS.join(", "))))
+    crate::env::make_task(name)
 }
 
 /// How a run reports its epochs to the user: a progress bar (indicatif) on a terminal, plain
