@@ -361,3 +361,72 @@ fn fast_mode_reports_the_quantised_p_and_exact_mode_does_not() {
     assert_eq!(v["pcmos"]["eval_mode"], "exact");
     assert!(v["pcmos"].get("p_one_fast_quantized").is_none());
 }
+
+/// `hw sweep-keep`: the PCMOS switch energy follows C·Vdd² with Vdd = 2σΦ⁻¹(p) (so it grows
+/// like Φ⁻¹(p)²), LFSR and software stay flat, and the p an architecture cannot serve are
+/// marked with its own kind's reason (PCMOS: ½ and 1; LFSR: 1, but ½ exactly).
+#[test]
+fn sweep_keep_gives_the_energy_probability_curve() {
+    let d = tempfile::tempdir().unwrap();
+    let f = |n: &str| format!("{}/hw-models/{n}", env!("CARGO_MANIFEST_DIR"));
+    let o = psoc(&[
+        "hw",
+        "sweep-keep",
+        &f("pcmos-sa1100.json"),
+        &f("cmos-lfsr.json"),
+        &f("software-baseline.json"),
+        "--points",
+        "11",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("keep_energy.json")).unwrap()).unwrap();
+    let at = |a: &str, p: f64| {
+        v.iter()
+            .find(|x| x["architecture"] == a && (x["keep_p"].as_f64().unwrap() - p).abs() < 1e-9)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(at("pcmos-sa1100", 0.5)["servable"], false);
+    assert!(
+        at("pcmos-sa1100", 0.5)["reason"]
+            .as_str()
+            .unwrap()
+            .contains("PCMOS")
+    );
+    assert_eq!(at("pcmos-sa1100", 1.0)["servable"], false);
+    assert_eq!(
+        at("cmos-lfsr", 0.5)["servable"],
+        true,
+        "an LFSR comparator makes p = 1/2 exactly"
+    );
+    assert!(
+        at("cmos-lfsr", 1.0)["reason"]
+            .as_str()
+            .unwrap()
+            .contains("LFSR comparator")
+    );
+    assert_eq!(at("software-baseline", 1.0)["servable"], true);
+    // The switch energy at p over at 0.7 is (Φ⁻¹(p)/Φ⁻¹(0.7))² (dynamic activity: every evaluation).
+    let sw = |p: f64| at("pcmos-sa1100", p)["switch_energy_per_bit_j"].as_f64().unwrap();
+    let ratio = sw(0.9) / sw(0.7);
+    let want = (phi_inv(0.9) / phi_inv(0.7)).powi(2);
+    assert!((ratio / want - 1.0).abs() < 1e-9, "{ratio} vs {want}");
+    let lf = |p: f64| at("cmos-lfsr", p)["energy_per_bit_j"].as_f64().unwrap();
+    assert_eq!(lf(0.6), lf(0.9));
+    for n in ["keep_energy.csv", "keep_energy.svg", "keep_switch_energy.svg"] {
+        assert!(d.path().join(n).exists(), "{n}");
+    }
+    let o = psoc(&[
+        "hw",
+        "sweep-keep",
+        &f("cmos-lfsr.json"),
+        "--min",
+        "0.9",
+        "--max",
+        "0.2",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

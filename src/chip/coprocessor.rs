@@ -248,7 +248,7 @@ impl CoprocPrices {
 /// (target_p, or p at its vdd_v), else [`DEFAULT_KEEP_P`].
 pub fn resolve_keep_p(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
     if let Some(p) = keep_p {
-        crate::hw::check_keep_p("--keep", p)?;
+        crate::hw::check_keep_for(&model.mask_generator, "--keep", p)?;
         return Ok(p);
     }
     if let (GenKind::Pcmos, Some(pc)) = (model.mask_generator.kind, &model.mask_generator.pcmos) {

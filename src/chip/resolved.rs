@@ -13,7 +13,6 @@ use crate::chip::{pcmos, switch};
 use crate::error::{Error, Result};
 use crate::hw::{
     Activity, BusParams, EvalMode, GenKind, HwModel, LfsrParams, MaskGenParams, NoiseModel, PcmosParams,
-    check_keep_p,
 };
 use crate::physics;
 use crate::report::eng;
@@ -235,7 +234,7 @@ fn without_nulls<S: serde::Serializer>(m: &HwModel, s: S) -> std::result::Result
 pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
     model.validate()?;
     if let Some(p) = keep_p {
-        check_keep_p("--keep", p)?;
+        crate::hw::check_keep_for(&model.mask_generator, "--keep", p)?;
     }
     let h = &model.host;
     let host = HostDerived {

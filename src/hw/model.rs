@@ -694,6 +694,47 @@ pub fn check_keep_p(path: &str, p: f64) -> Result<()> {
     }
 }
 
+/// Check that the mask generator `g` can make bits that are 1 with probability `p`; the valid
+/// range and the message belong to the generator's kind:
+/// - `pcmos`: (½, 1), a switch is correct with probability above ½ and below 1;
+/// - `lfsr`: the comparator makes p = T/2^k for an integer threshold T in [1, 2^k − 1], so
+///   any p in (0, 1) that rounds to such a T (p = ½ exactly);
+/// - `software`: the host's RNG makes any p in (0, 1].
+pub fn check_keep_for(g: &MaskGenParams, path: &str, p: f64) -> Result<()> {
+    match g.kind {
+        GenKind::Pcmos => check_keep_p(path, p),
+        GenKind::Lfsr => {
+            let k = g.lfsr.as_ref().map_or(16, |l| l.compare_bits.clamp(1, 32));
+            let scale = (1u64 << k) as f64;
+            let t = (p * scale).round();
+            if p.is_finite() && t >= 1.0 && t < scale {
+                Ok(())
+            } else {
+                Err(Error::out_of_range(
+                    path,
+                    p,
+                    &format!(
+                        "[{}, {}) — an LFSR comparator with {k} compare bits makes p = T/2^{k} for T in [1, 2^{k} − 1]",
+                        0.5 / scale,
+                        1.0 - 0.5 / scale
+                    ),
+                ))
+            }
+        }
+        GenKind::Software => {
+            if p.is_finite() && p > 0.0 && p <= 1.0 {
+                Ok(())
+            } else {
+                Err(Error::out_of_range(
+                    path,
+                    p,
+                    "(0, 1] — the host's software RNG makes any p",
+                ))
+            }
+        }
+    }
+}
+
 fn required<T: Copy>(v: Option<T>, path: &str, kind: &str) -> Result<T> {
     v.ok_or_else(|| {
         Error::bad_input(format!(
