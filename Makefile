@@ -19,7 +19,8 @@ setup:
 run: build
 	./target/release/psoc epp $(HW) --out $(OUT)
 	./target/release/psoc epp --sweep-flux $(HW) --out $(OUT)/sweep
-	@echo "EPP report written to $(OUT)/ (epp.json, epp.csv, sweep/gamma_vs_flux.csv, sweep/gamma_vs_flux.svg)"
+	./target/release/psoc epp --workload actor $(HW) --sweep-keep 0.55,0.6,0.7,0.8,0.9,0.95 --out $(OUT)/actor
+	./target/release/psoc demo $(HW) --out out
 
 test: setup
 	$(CARGO) test --release

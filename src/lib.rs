@@ -7,6 +7,7 @@
 
 pub mod chip;
 pub mod cli;
+pub mod demo;
 pub mod env;
 pub mod epp;
 pub mod error;

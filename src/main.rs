@@ -32,6 +32,8 @@ enum Cmd {
     Train(Box<cli::train::Args>),
     /// Grids of training runs: plan, run (here or as a Slurm array), status, report.
     Sweep(cli::sweep::Args),
+    /// The whole story on the shipped architectures, as one report (`make run`).
+    Demo(cli::demo::Args),
 }
 
 fn main() {
@@ -45,6 +47,7 @@ fn main() {
         Cmd::Host(a) => cli::host::run(a),
         Cmd::Train(a) => cli::train::run(a),
         Cmd::Sweep(a) => cli::sweep::run(a),
+        Cmd::Demo(a) => cli::demo::run(a),
     };
     if let Err(e) = res {
         eprintln!("error: {e}");

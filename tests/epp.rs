@@ -466,3 +466,42 @@ fn actor_workload_cli() {
         assert!(e.contains(name), "{bad:?}: {e}");
     }
 }
+
+/// `psoc demo` (what `make run` ends with) writes one report with its figures; Pendulum-v1
+/// keeps the test free of MuJoCo.
+#[test]
+fn demo_writes_the_whole_story() {
+    let d = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_psoc"))
+        .args([
+            "demo",
+            "--env",
+            "Pendulum-v1",
+            "--epochs",
+            "2",
+            "--out",
+            d.path().to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("report.md"));
+    let r = std::fs::read_to_string(d.path().join("report.md")).unwrap();
+    for part in [
+        "## 1. EPP of the dropout actor",
+        "## 2. Γ against flux",
+        "## 3. Learning with hardware masks",
+        "| pcmos-sa1100 |",
+    ] {
+        assert!(r.contains(part), "{part} missing from report.md");
+    }
+    for f in [
+        "gamma_vs_flux.svg",
+        "train_returns.svg",
+        "epp_actor.json",
+        "train/pcmos/progress.csv",
+    ] {
+        assert!(d.path().join(f).exists(), "{f}");
+    }
+}

@@ -1,0 +1,49 @@
+//! `psoc demo`: the whole story on the shipped architectures, as one report (what `make run` runs).
+
+use crate::demo::{self, DemoConfig};
+use crate::error::Result;
+use clap::Args as ClapArgs;
+use std::path::PathBuf;
+
+/// The EPP of the dropout actor, the Γ-versus-flux curve and a short DDPG run with hardware
+/// against ideal masks, written to OUT/report.md with its figures.
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Architecture files. Default: the four shipped ones in hw-models/.
+    #[arg(long = "hw", value_name = "FILE")]
+    pub hw: Vec<PathBuf>,
+    /// Environment of the training demonstration. Default Hopper-v5.
+    #[arg(long, default_value = "Hopper-v5")]
+    pub env: String,
+    /// Epochs of each training run. Default 12.
+    #[arg(long, default_value_t = 12)]
+    pub epochs: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+pub fn run(a: &Args) -> Result<()> {
+    let hw = if a.hw.is_empty() {
+        ["software-baseline", "cmos-lfsr", "pcmos-sa1100", "pcmos-modern"]
+            .iter()
+            .map(|n| PathBuf::from(format!("hw-models/{n}.json")))
+            .collect()
+    } else {
+        a.hw.clone()
+    };
+    let cfg = DemoConfig {
+        hw,
+        env: a.env.clone(),
+        epochs: a.epochs,
+        seed: a.seed,
+    };
+    let path = demo::run(&cfg, &a.out)?;
+    println!(
+        "The whole story is in {} (with its figures beside it).",
+        path.display()
+    );
+    Ok(())
+}
