@@ -5,7 +5,7 @@ use crate::chip::ledger::Entry;
 use crate::epp::{self, EppResult, SweepPoint, Workload};
 use crate::error::{Error, Result};
 use crate::hw::{GenKind, HwModel};
-use crate::report::{self, GammaSeries, csv_line, csv_num, eng};
+use crate::report::{self, csv_line, csv_num, eng};
 use clap::Args as ClapArgs;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -473,23 +473,7 @@ fn run_sweep(a: &Args, archs: &[Arch]) -> Result<()> {
             .map_err(|e| e.context(&arch.origin))?;
         // The predicted line on a finer grid than the measured points.
         let fine = epp::flux_grid(a.flux_min, a.flux_max, 20)?;
-        series.push(GammaSeries {
-            name: arch.model.name.clone(),
-            measured: pts
-                .iter()
-                .filter_map(|p| p.gamma_eq4.map(|g| (p.flux, g)))
-                .collect(),
-            predicted: fine
-                .iter()
-                .filter_map(|&f| {
-                    if arch.model.mask_generator.kind == GenKind::Software {
-                        Some((f, 1.0))
-                    } else {
-                        epp::predicted_gamma(&arch.model.host, f).0.map(|g| (f, g))
-                    }
-                })
-                .collect(),
-        });
+        series.push(epp::gamma_series(&arch.model, &pts, &fine));
         points.extend(pts);
     }
     if a.json {

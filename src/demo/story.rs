@@ -11,7 +11,7 @@ use crate::epp::actor::{self, ActorEpp, ActorWorkload};
 use crate::epp::{self, SweepPoint};
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
-use crate::report::{self, GammaSeries, eng, eng_sig, write_atomic};
+use crate::report::{self, eng, eng_sig, write_atomic};
 use crate::sweep::report::{Setting, analyze, curves_svg};
 use crate::train::{self, Reporter, TrainConfig};
 use serde_json::{Value, json};
@@ -144,18 +144,7 @@ pub fn run(cfg: &DemoConfig, out: &Path) -> Result<PathBuf> {
     let mut series = Vec::new();
     for (m, o) in &archs {
         let pts = epp::sweep(m, &fluxes, 1000, 32, None, cfg.seed).map_err(|e| e.context(o))?;
-        series.push(GammaSeries {
-            name: m.name.clone(),
-            measured: pts
-                .iter()
-                .filter_map(|p| p.gamma_eq4.map(|g| (p.flux, g)))
-                .collect(),
-            predicted: fine
-                .iter()
-                .filter_map(|&f| epp::predicted_gamma(&m.host, f).0.map(|g| (f, g)))
-                .filter(|_| m.mask_generator.kind != crate::hw::GenKind::Software)
-                .collect(),
-        });
+        series.push(epp::gamma_series(m, &pts, &fine));
         all.extend(pts);
     }
     write_atomic(

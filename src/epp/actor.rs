@@ -154,10 +154,12 @@ pub fn evaluate(model: &HwModel, w: &ActorWorkload) -> Result<ActorEpp> {
             ..cfg(arch_masks)
         },
     )?;
+    // Without masks no bit is drawn; the baseline's RNG just needs a p it accepts.
+    let base_keep = if uses_masks { keep_p } else { 0.5 };
     let base = run(
         model,
         &RunConfig {
-            keep: keep_p,
+            keep: base_keep,
             ..cfg(MaskMode::Software)
         },
     )?;
@@ -235,9 +237,16 @@ mod tests {
         let s = r.energy_split_j;
         let sum = s.compute + s.mask_bits + s.bus + s.stalls + s.leakage;
         assert!((sum / r.energy_per_forward_j - 1.0).abs() < 1e-12);
-        // Without dropout there are no mask bits and nothing to gain.
+        // Without dropout there are no mask bits and nothing to gain: an idle coprocessor only
+        // fills its FIFO once and leaks, so Γ falls just below 1, by exactly that share.
         let none = evaluate(&m, &w(vec![], 500)).unwrap();
         assert_eq!(none.mask_bits_per_forward, 0);
-        assert!((none.gamma_eq4.unwrap() - 1.0).abs() < 1e-12);
+        let g = none.gamma_eq4.unwrap();
+        let s = none.energy_split_j;
+        let idle = (s.mask_bits + s.bus + s.stalls + s.leakage) / none.energy_per_forward_j;
+        assert!(
+            g < 1.0 && ((1.0 - g) - idle).abs() < 1e-12,
+            "Γ {g}, idle coprocessor share {idle}"
+        );
     }
 }

@@ -13,4 +13,6 @@ pub mod gamma;
 pub mod synthetic;
 
 pub use gamma::{Eq5Terms, measured_gamma, predicted_gamma};
-pub use synthetic::{EppResult, SweepPoint, Workload, evaluate, flux_grid, run_workload, sweep};
+pub use synthetic::{
+    EppResult, SweepPoint, Workload, evaluate, flux_grid, gamma_series, run_workload, sweep,
+};

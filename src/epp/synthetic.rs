@@ -233,3 +233,25 @@ pub fn sweep(
     }
     Ok(out)
 }
+
+/// The Γ-vs-flux curve pair of `model` for a plot: its measured points `pts` (eq. 4) and the
+/// eq. 5 line on the finer flux grid `fine` (Γ = 1 for the software baseline, its own β).
+pub fn gamma_series(model: &HwModel, pts: &[SweepPoint], fine: &[f64]) -> crate::report::GammaSeries {
+    crate::report::GammaSeries {
+        name: model.name.clone(),
+        measured: pts
+            .iter()
+            .filter_map(|p| p.gamma_eq4.map(|g| (p.flux, g)))
+            .collect(),
+        predicted: fine
+            .iter()
+            .filter_map(|&f| {
+                if model.mask_generator.kind == GenKind::Software {
+                    Some((f, 1.0))
+                } else {
+                    predicted_gamma(&model.host, f).0.map(|g| (f, g))
+                }
+            })
+            .collect(),
+    }
+}

@@ -15,10 +15,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic_with(path, bytes, true)
 }
 
-/// [`write_atomic`] without the flush to disk (`durable` false): the file still appears whole
-/// or not at all to readers, but a power loss may lose it. For many small files whose set is
-/// committed by one durable file written after them (a sweep's plan).
-pub fn write_atomic_with(path: &Path, bytes: &[u8], durable: bool) -> Result<()> {
+/// A fresh temporary path in `path`'s folder (created if missing), unique within the process
+/// and across processes, hidden (`.NAME.tmp-PID-N`).
+fn temp_beside(path: &Path) -> Result<PathBuf> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -29,11 +28,18 @@ pub fn write_atomic_with(path: &Path, bytes: &[u8], durable: bool) -> Result<()>
         .ok_or_else(|| Error::bad_input(format!("{}: not a file path", path.display())))?
         .to_string_lossy()
         .into_owned();
-    let tmp = dir.join(format!(
+    Ok(dir.join(format!(
         ".{name}.tmp-{}-{}",
         std::process::id(),
         TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
+    )))
+}
+
+/// [`write_atomic`] without the flush to disk (`durable` false): the file still appears whole
+/// or not at all to readers, but a power loss may lose it. For many small files whose set is
+/// committed by one durable file written after them (a sweep's plan).
+pub fn write_atomic_with(path: &Path, bytes: &[u8], durable: bool) -> Result<()> {
+    let tmp = temp_beside(path)?;
     let res = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -63,21 +69,7 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Start writing the file that will replace `path` (its folder is created if missing).
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io_write(&dir, e))?;
-        let name = path
-            .file_name()
-            .ok_or_else(|| Error::bad_input(format!("{}: not a file path", path.display())))?
-            .to_string_lossy()
-            .into_owned();
-        let tmp = dir.join(format!(
-            ".{name}.tmp-{}-{}",
-            std::process::id(),
-            TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
+        let tmp = temp_beside(path)?;
         let file = std::fs::File::create(&tmp).map_err(|e| Error::io_write(&tmp, e))?;
         Ok(AtomicFile {
             path: path.to_path_buf(),

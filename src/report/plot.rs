@@ -156,6 +156,24 @@ pub fn gamma_vs_flux_svg(series: &[GammaSeries], title: &str) -> Result<String> 
     Ok(svg)
 }
 
+/// The i-th line colour of the line plots (ten distinguishable colours, then around again).
+pub fn colour(i: usize) -> plotters::style::RGBColor {
+    use plotters::style::RGBColor;
+    const C: [RGBColor; 10] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+    ];
+    C[i % C.len()]
+}
+
 /// One named line of an [`lines_svg`] plot.
 #[derive(Debug, Clone)]
 pub struct Line {
@@ -187,14 +205,6 @@ pub fn lines_svg(lines: &[Line], title: &str, x_desc: &str, y_desc: &str) -> Res
         ((x1 - x0) * 0.05).max(1e-9),
         ((y1 - y0) * 0.08).max(y1.abs() * 0.05 + 1e-30),
     );
-    let colours = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(140, 86, 75),
-    ];
     let mut s = String::new();
     {
         let root = SVGBackend::with_string(&mut s, (900, 560)).into_drawing_area();
@@ -214,7 +224,7 @@ pub fn lines_svg(lines: &[Line], title: &str, x_desc: &str, y_desc: &str) -> Res
             .draw()
             .map_err(|e| err(e.to_string()))?;
         for (i, l) in lines.iter().enumerate() {
-            let col = colours[i % colours.len()];
+            let col = colour(i);
             let p: Vec<(f64, f64)> = l
                 .points
                 .iter()

@@ -493,18 +493,6 @@ pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -
         return Err(err("no finite points".into()));
     }
     let pad = ((hi - lo) * 0.05).max(1e-9);
-    let colours = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-        RGBColor(188, 189, 34),
-        RGBColor(23, 190, 207),
-    ];
     let mut s = String::new();
     {
         let root = SVGBackend::with_string(&mut s, (960, 600)).into_drawing_area();
@@ -525,7 +513,7 @@ pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -
             .draw()
             .map_err(|e| err(e.to_string()))?;
         for (i, c) in curves.iter().enumerate() {
-            let col = colours[i % colours.len()];
+            let col = crate::report::plot::colour(i);
             let x = xs(c);
             let mut poly: Vec<(f64, f64)> = (0..c.mean.len()).map(|e| (x[e], band(c, e).1)).collect();
             poly.extend((0..c.mean.len()).rev().map(|e| (x[e], band(c, e).0)));
