@@ -481,3 +481,69 @@ fn a_slurm_array_equals_a_local_run() {
     let s = ok(&with_conf(&["sweep", "slurm", "sw"], t.path()));
     assert!(s.contains("every run is done"), "{s}");
 }
+
+/// A planned folder whose files were cut short or edited is an error naming the file (exit 2),
+/// never a panic and never a run of the wrong settings.
+#[test]
+fn a_damaged_plan_is_a_clear_error() {
+    let t = tempfile::tempdir().unwrap();
+    grid(t.path(), 2);
+    ok(&psoc(&["sweep", "plan", "grid.json", "--out", "sw"], t.path()));
+    let sw = t.path().join("sw");
+    let runs_csv = std::fs::read_to_string(sw.join("runs.csv")).unwrap();
+    let sweep_json = std::fs::read_to_string(sw.join("sweep.json")).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "runs.csv",
+            runs_csv.lines().take(3).collect::<Vec<_>>().join("\n") + "\n",
+            "runs.csv",
+        ),
+        (
+            "runs.csv",
+            runs_csv.replace("2,runs/0002", "2,runs/../../x"),
+            "runs.csv",
+        ),
+        (
+            "runs.csv",
+            runs_csv.replacen("index,folder,keep,seed", "index,folder,seed,keep", 1),
+            "header",
+        ),
+        (
+            "sweep.json",
+            sweep_json.replace("\"runs\": 4", "\"runs\": 40000000000"),
+            "runs.csv",
+        ),
+        (
+            "sweep.json",
+            sweep_json[..sweep_json.len() / 2].to_string(),
+            "sweep.json",
+        ),
+        (
+            "runs/0001/config.json",
+            "{\"settings\": {\"keep\": 7}}".into(),
+            "keep",
+        ),
+    ];
+    for (file, text, want) in cases {
+        let path = sw.join(file);
+        let before = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, &text).unwrap();
+        for cmd in ["status", "run"] {
+            let o = psoc(
+                &["sweep", cmd, "sw", "--plain"][..if cmd == "run" { 4 } else { 3 }],
+                t.path(),
+            );
+            let e = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{file} {cmd}: {e}");
+            assert!(
+                e.contains(want) && !e.contains("panicked"),
+                "{file} {cmd}: `{want}` not in {e}"
+            );
+        }
+        std::fs::write(&path, before).unwrap();
+    }
+    assert!(
+        !sw.join("runs/0000/progress.csv").exists(),
+        "nothing ran on a damaged plan"
+    );
+}
