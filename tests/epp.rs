@@ -505,3 +505,77 @@ fn demo_writes_the_whole_story() {
         assert!(d.path().join(f).exists(), "{f}");
     }
 }
+
+/// The Bayesian-network workload: posterior beside exact enumeration, Γ over flux as the
+/// Figure-5 curve, and an architecture that cannot make one of the network's probabilities
+/// reported as such (pcmos-modern cannot reach Vdd for q = 0.999) while the others run.
+#[test]
+fn bayesnet_workload_cli() {
+    let d = tempfile::tempdir().unwrap();
+    let net = concat!(env!("CARGO_MANIFEST_DIR"), "/bayesnets/burglary.json");
+    let (sa, modern) = (hw_path("pcmos-sa1100.json"), hw_path("pcmos-modern.json"));
+    let o = run(&[
+        "epp",
+        "--workload",
+        "bayesnet",
+        "--net",
+        net,
+        "--hw",
+        sa.to_str().unwrap(),
+        "--hw",
+        modern.to_str().unwrap(),
+        "--sweep-flux",
+        "--samples",
+        "5000",
+        "--json",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0.999"));
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((j["exact_posterior"].as_f64().unwrap() - 0.043438).abs() < 1e-6);
+    assert_eq!(j["cannot_serve"][0]["architecture"], "pcmos-modern");
+    let rs = j["results"].as_array().unwrap();
+    assert_eq!(
+        rs.len(),
+        13,
+        "one point per node-cycle setting, pcmos-sa1100 only"
+    );
+    // Γ grows with flux, and eq. 4 stays within 8% of eq. 5 at every point (the gap, largest at
+    // the highest flux, is the bus: about 2 host cycles per 32-bit word).
+    let g: Vec<f64> = rs.iter().map(|r| r["gamma_eq4"].as_f64().unwrap()).collect();
+    assert!(g.windows(2).all(|w| w[0] > w[1]), "{g:?}");
+    for r in rs {
+        let (g4, g5) = (r["gamma_eq4"].as_f64().unwrap(), r["gamma_eq5"].as_f64().unwrap());
+        assert!(g4 <= g5 && g4 / g5 > 0.92, "{r}");
+    }
+    for f in [
+        "bayesnet.json",
+        "bayesnet.csv",
+        "bayesnet_gamma_vs_flux.svg",
+        "config.json",
+    ] {
+        assert!(d.path().join(f).exists(), "{f}");
+    }
+    for (bad, name) in [
+        (
+            vec!["epp", "--workload", "bayesnet", "--net", net, "--keep", "0.8"],
+            "--keep",
+        ),
+        (
+            vec!["epp", "--workload", "bayesnet", "--net", net, "--samples", "0"],
+            "--samples",
+        ),
+        (
+            vec!["epp", "--workload", "bayesnet", "--net", "/nonexistent.json"],
+            "nonexistent",
+        ),
+        (vec!["epp", "--net", net], "--net"),
+    ] {
+        let o = run(&bad);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {e}");
+        assert!(e.contains(name), "{bad:?}: {e}");
+    }
+}

@@ -925,6 +925,18 @@ impl Soc {
         self.sync()
     }
 
+    /// The host spends `cycles` cycles on work accounted elsewhere (another supply of the same
+    /// host, in a workload with several): time passes and the coprocessor runs, but no host
+    /// energy is charged here.
+    pub fn host_wait(&mut self, cycles: u64) -> Result<()> {
+        self.ledger.host_cycles = self
+            .ledger
+            .host_cycles
+            .checked_add(cycles)
+            .ok_or_else(|| Error::bad_input("host cycle count overflows 2^64"))?;
+        self.sync()
+    }
+
     /// Record host work that costs energy but no time of its own — [`Entry::HostMac`] and
     /// [`Entry::HostMemory`], whose cycles the caller spends with [`Soc::host_compute`] — so
     /// that a host model and its mask supply share one ledger. Entries that carry host cycles

@@ -53,8 +53,9 @@ pub struct Args {
     /// Sweep points per decade of flux.
     #[arg(long = "flux-per-decade", default_value_t = 4)]
     pub flux_per_decade: u32,
-    /// The workload: `synthetic` (R requests of B bits after H host cycles) or `actor` (the
-    /// dropout actor's forward passes on the fixed-point host).
+    /// The workload: `synthetic` (R requests of B bits after H host cycles), `actor` (the
+    /// dropout actor's forward passes on the fixed-point host) or `bayesnet` (inference by
+    /// sampling a Bayesian network, one switch per distinct CPT probability).
     #[arg(long, value_enum, default_value_t = WorkloadKind::Synthetic)]
     pub workload: WorkloadKind,
     /// Actor: widths input, hidden…, output. Default 11,32,32,3 (Hopper-v5's DDPG actor).
@@ -73,6 +74,18 @@ pub struct Args {
     /// and the stall fraction move (P1,P2,…).
     #[arg(long = "sweep-keep", value_name = "P,P,…")]
     pub sweep_keep: Option<String>,
+    /// Bayesnet: the network file (psoc-bayesnet/1). Default bayesnets/burglary.json.
+    #[arg(long, value_name = "FILE")]
+    pub net: Option<PathBuf>,
+    /// Bayesnet: samples per architecture. Default 100000.
+    #[arg(long, value_name = "N")]
+    pub samples: Option<u64>,
+    /// Bayesnet: deterministic host cycles per node drawn. Default 10 (with --sweep-flux, swept).
+    #[arg(long = "node-cycles", value_name = "H")]
+    pub node_cycles: Option<u64>,
+    /// Bayesnet: deterministic host cycles per sample. Default 10.
+    #[arg(long = "sample-cycles", value_name = "S")]
+    pub sample_cycles: Option<u64>,
 }
 
 /// What `psoc epp` measures.
@@ -81,6 +94,7 @@ pub struct Args {
 pub enum WorkloadKind {
     Synthetic,
     Actor,
+    Bayesnet,
 }
 
 /// A loaded architecture: model, source text, where it came from.
@@ -166,7 +180,13 @@ fn write_common(out: &Path, archs: &[Arch], a: &Args, settings: serde_json::Valu
     let config = json!({
         "program": "psoc",
         "version": env!("CARGO_PKG_VERSION"),
-        "command": if a.sweep_flux { "epp --sweep-flux" } else if a.workload == WorkloadKind::Actor { "epp --workload actor" } else { "epp" },
+        "command": match (a.workload, a.sweep_flux) {
+            (WorkloadKind::Actor, _) => "epp --workload actor",
+            (WorkloadKind::Bayesnet, false) => "epp --workload bayesnet",
+            (WorkloadKind::Bayesnet, true) => "epp --workload bayesnet --sweep-flux",
+            (WorkloadKind::Synthetic, true) => "epp --sweep-flux",
+            (WorkloadKind::Synthetic, false) => "epp",
+        },
         "seed": a.seed,
         "keep_p": a.keep,
         "settings": settings,
@@ -179,6 +199,19 @@ pub fn run(a: &Args) -> Result<()> {
     let archs = load_all(&a.hw)?;
     if a.workload == WorkloadKind::Actor {
         return run_actor(a, &archs);
+    }
+    if a.workload == WorkloadKind::Bayesnet {
+        return run_bayesnet(a, &archs);
+    }
+    for (set, name) in [
+        (a.net.is_some(), "--net"),
+        (a.samples.is_some(), "--samples"),
+        (a.node_cycles.is_some(), "--node-cycles"),
+        (a.sample_cycles.is_some(), "--sample-cycles"),
+    ] {
+        if set {
+            return Err(Error::bad_input(format!("{name}: only with --workload bayesnet")));
+        }
     }
     for (set, name) in [
         (a.layers.is_some(), "--layers"),
@@ -934,6 +967,209 @@ fn run_actor(a: &Args, archs: &[Arch]) -> Result<()> {
                     ""
                 } else {
                     ", keep_sweep.csv, keep_sweep_*.svg"
+                }
+            );
+        }
+    }
+    Ok(())
+}
+
+fn run_bayesnet(a: &Args, archs: &[Arch]) -> Result<()> {
+    use crate::epp::bayesnet::{self, Net, SamplerCost};
+    for (set, name) in [
+        (a.requests.is_some(), "--requests"),
+        (a.bits.is_some(), "--bits"),
+        (a.host_cycles.is_some(), "--host-cycles"),
+        (a.layers.is_some(), "--layers"),
+        (a.dropout_at.is_some(), "--dropout-at"),
+        (a.forwards.is_some(), "--forwards"),
+        (a.from_run.is_some(), "--from-run"),
+        (a.sweep_keep.is_some(), "--sweep-keep"),
+        (a.keep.is_some(), "--keep"),
+    ] {
+        if set {
+            return Err(Error::bad_input(format!(
+                "{name}: not with --workload bayesnet (its probabilities are the network's CPT entries)"
+            )));
+        }
+    }
+    let net_path = a
+        .net
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("bayesnets/burglary.json"));
+    let net = Net::load(&net_path)?;
+    let samples = a.samples.unwrap_or(100_000);
+    let sample_cycles = a.sample_cycles.unwrap_or(bayesnet::DEFAULT_SAMPLE_CYCLES);
+    let node_grid: Vec<u64> = if a.sweep_flux {
+        if a.node_cycles.is_some() {
+            return Err(Error::bad_input(
+                "--node-cycles: not with --sweep-flux, which sweeps it",
+            ));
+        }
+        vec![1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10_000]
+    } else {
+        vec![a.node_cycles.unwrap_or(bayesnet::DEFAULT_NODE_CYCLES)]
+    };
+    let exact = net.exact_posterior()?;
+    let mut results = Vec::new();
+    let mut cannot = Vec::new();
+    'arch: for arch in archs {
+        for &h in &node_grid {
+            let cost = SamplerCost {
+                node_cycles: h,
+                sample_cycles,
+            };
+            match bayesnet::evaluate(&arch.model, &net, cost, samples, a.seed) {
+                Ok(r) => results.push(r),
+                // An architecture that cannot make one of the network's probabilities is a
+                // finding of the report, not a failure of the others.
+                Err(e) if e.exit_code() == 2 && e.message.contains("CPT probability") => {
+                    eprintln!("note: {}: {}", arch.origin, e.message);
+                    cannot.push(json!({ "architecture": arch.model.name, "reason": e.message }));
+                    continue 'arch;
+                }
+                Err(e) => return Err(e.context(&arch.origin)),
+            }
+        }
+    }
+    if results.is_empty() {
+        return Err(Error::bad_input(format!(
+            "{}: no architecture can serve this network's probabilities",
+            net_path.display()
+        )));
+    }
+    let doc = json!({
+        "network": net.file, "network_file": net_path.display().to_string(), "exact_posterior": exact,
+        "samples": samples, "results": results, "cannot_serve": cannot,
+    });
+    if a.json {
+        println!("{}", to_pretty(&doc)?);
+    } else {
+        println!(
+            "network `{}` ({}), query P({} = 1 | evidence) = {exact:.6} exact; {samples} samples per run; {} switches (one per distinct CPT probability)\n",
+            net.file.name,
+            net_path.display(),
+            net.file.query.node,
+            results.first().map_or(0, |r| r.switches)
+        );
+        let rows: Vec<Vec<String>> = results
+            .iter()
+            .map(|r| {
+                vec![
+                    r.architecture.clone(),
+                    r.cost.node_cycles.to_string(),
+                    report::eng_sig(r.flux, "", 4),
+                    format!("{:.5}", r.architecture_run.posterior),
+                    format!("{:.5}", r.baseline_run.posterior),
+                    opt_eng(r.gamma_eq4),
+                    opt_eng(r.gamma_eq5),
+                    eng(r.architecture_run.ledger.energy_j() / samples as f64, "J"),
+                    eng(r.architecture_run.ledger.time_s() / samples as f64, "s"),
+                    eng(r.architecture_run.ledger.stall_fraction(), ""),
+                ]
+            })
+            .collect();
+        print!(
+            "{}",
+            report::render_table(
+                &[
+                    "architecture",
+                    "node cycles",
+                    "F",
+                    "posterior",
+                    "baseline posterior",
+                    "Γ eq.4",
+                    "Γ eq.5",
+                    "energy/sample",
+                    "time/sample",
+                    "stall frac"
+                ],
+                &rows
+            )
+        );
+    }
+    if let Some(out) = &a.out {
+        report::write_json(&out.join("bayesnet.json"), &doc)?;
+        let mut csv = csv_line(&[
+            "architecture",
+            "node_cycles",
+            "sample_cycles",
+            "flux_bits_per_cycle",
+            "switches",
+            "posterior",
+            "baseline_posterior",
+            "exact_posterior",
+            "gamma_eq4",
+            "gamma_eq5",
+            "energy_per_sample_j",
+            "time_per_sample_s",
+            "baseline_energy_per_sample_j",
+            "baseline_time_per_sample_s",
+            "stall_fraction",
+        ]);
+        for r in &results {
+            let (al, bl) = (&r.architecture_run.ledger, &r.baseline_run.ledger);
+            csv += &csv_line(&[
+                r.architecture.clone(),
+                r.cost.node_cycles.to_string(),
+                r.cost.sample_cycles.to_string(),
+                csv_num(Some(r.flux)),
+                r.switches.to_string(),
+                csv_num(Some(r.architecture_run.posterior)),
+                csv_num(Some(r.baseline_run.posterior)),
+                csv_num(Some(exact)),
+                csv_num(r.gamma_eq4),
+                csv_num(r.gamma_eq5),
+                csv_num(Some(al.energy_j() / samples as f64)),
+                csv_num(Some(al.time_s() / samples as f64)),
+                csv_num(Some(bl.energy_j() / samples as f64)),
+                csv_num(Some(bl.time_s() / samples as f64)),
+                csv_num(Some(al.stall_fraction())),
+            ]);
+        }
+        report::write_atomic(&out.join("bayesnet.csv"), csv.as_bytes())?;
+        if a.sweep_flux {
+            let series: Vec<report::GammaSeries> = archs
+                .iter()
+                .map(|x| {
+                    let pts: Vec<&crate::epp::bayesnet::BayesEpp> = results
+                        .iter()
+                        .filter(|r| r.architecture == x.model.name)
+                        .collect();
+                    report::GammaSeries {
+                        name: x.model.name.clone(),
+                        measured: pts
+                            .iter()
+                            .filter_map(|r| r.gamma_eq4.map(|g| (r.flux, g)))
+                            .collect(),
+                        predicted: pts
+                            .iter()
+                            .filter_map(|r| r.gamma_eq5.map(|g| (r.flux, g)))
+                            .collect(),
+                    }
+                })
+                .collect();
+            let svg = report::gamma_vs_flux_svg(
+                &series,
+                &format!("Γ against flux, Bayesian network `{}`", net.file.name),
+            )?;
+            report::write_atomic(&out.join("bayesnet_gamma_vs_flux.svg"), svg.as_bytes())?;
+        }
+        write_common(
+            out,
+            archs,
+            a,
+            json!({ "workload": "bayesnet", "network_file": net_path.display().to_string(), "samples": samples,
+            "sample_cycles": sample_cycles, "node_cycles": node_grid }),
+        )?;
+        if !a.json {
+            println!(
+                "\nwritten: {}/{{bayesnet.json, bayesnet.csv, config.json, resolved/{}}}",
+                out.display(),
+                if a.sweep_flux {
+                    ", bayesnet_gamma_vs_flux.svg"
+                } else {
+                    ""
                 }
             );
         }
