@@ -1136,18 +1136,20 @@ fn run_bayesnet(a: &Args, archs: &[Arch]) -> Result<()> {
                         .iter()
                         .filter(|r| r.architecture == x.model.name)
                         .collect();
+                    // Ascending flux (the plot interpolates eq. 5 between its points).
+                    let up = |f: &dyn Fn(&crate::epp::bayesnet::BayesEpp) -> Option<f64>| {
+                        let mut v: Vec<(f64, f64)> =
+                            pts.iter().filter_map(|r| f(r).map(|g| (r.flux, g))).collect();
+                        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                        v
+                    };
                     report::GammaSeries {
                         name: x.model.name.clone(),
-                        measured: pts
-                            .iter()
-                            .filter_map(|r| r.gamma_eq4.map(|g| (r.flux, g)))
-                            .collect(),
-                        predicted: pts
-                            .iter()
-                            .filter_map(|r| r.gamma_eq5.map(|g| (r.flux, g)))
-                            .collect(),
+                        measured: up(&|r| r.gamma_eq4),
+                        predicted: up(&|r| r.gamma_eq5),
                     }
                 })
+                .filter(|s| !s.measured.is_empty())
                 .collect();
             let svg = report::gamma_vs_flux_svg(
                 &series,
