@@ -168,6 +168,18 @@ fn sweep_runs_equal_train_runs_and_planning_is_idempotent() {
     ] {
         assert!(t.path().join("sw/report").join(f).exists(), "{f}");
     }
+    // One report per value of an axis.
+    let rep = ok(&psoc(
+        &["sweep", "report", "sw", "--by", "keep", "--last", "2"],
+        t.path(),
+    ));
+    assert!(
+        rep.contains("## keep=0.8") && rep.contains("## keep=1.0"),
+        "{rep}"
+    );
+    assert!(t.path().join("sw/report/keep=0.8/report.md").exists());
+    let o = psoc(&["sweep", "report", "sw", "--by", "seed"], t.path());
+    assert_eq!(o.status.code(), Some(2));
     let o = psoc(&["sweep", "report", "sw", "--control", "keep=0.3"], t.path());
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("keep=0.3"));

@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::sweep::exec::{self, RunOptions};
+use crate::sweep::grid::value_text;
 use crate::sweep::plan::{self, Planned};
 use crate::sweep::report;
 use crate::sweep::slurm::{self, SlurmOptions};
@@ -86,6 +87,10 @@ pub enum Cmd {
         /// Epochs at the end averaged into a run's final value. Default 10.
         #[arg(long, default_value_t = 10)]
         last: usize,
+        /// One report per value of this axis (e.g. `env`), each with its own control, in
+        /// DIR2/AXIS=VALUE/.
+        #[arg(long, value_name = "AXIS")]
+        by: Option<String>,
     },
 }
 
@@ -248,6 +253,7 @@ pub fn run(a: &Args) -> Result<()> {
             control,
             column,
             last,
+            by,
         } => {
             let here =
                 std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
@@ -259,21 +265,70 @@ pub fn run(a: &Args) -> Result<()> {
                 .map(parse_control)
                 .transpose()?
                 .unwrap_or_default();
-            let (settings, ctrl) = report::plan_settings(&p, &control)?;
-            if settings.iter().all(|s| s.runs.is_empty()) {
-                return Err(Error::bad_input(format!(
-                    "{}: no run is finished yet; nothing to report",
-                    dir.display()
-                )));
-            }
-            let r = report::analyze(&settings, ctrl, column, *last)?;
             let out = out.unwrap_or_else(|| abs.join("report"));
-            r.write(&out, &format!("sweep {}", p.name))?;
-            print!("{}", r.markdown());
-            println!(
-                "\nwritten to {} (report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg)",
-                out.display()
-            );
+            // The facets: the whole plan, or one sub-plan per value of `--by`.
+            let facets: Vec<(String, plan::Plan)> = match by {
+                None => vec![(String::new(), p.clone())],
+                Some(axis) => {
+                    if !p.axes.contains(axis) || axis == "seed" {
+                        return Err(Error::bad_input(format!(
+                            "--by: `{axis}` is not an axis of this sweep; valid: {}",
+                            p.axes
+                                .iter()
+                                .filter(|a| *a != "seed")
+                                .cloned()
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )));
+                    }
+                    let text = |r: &plan::Run| {
+                        r.assignment
+                            .iter()
+                            .find(|(k, _)| k == axis)
+                            .map(|(_, v)| value_text(v))
+                            .unwrap_or_default()
+                    };
+                    let mut values: Vec<String> = Vec::new();
+                    for r in &p.runs {
+                        if !values.contains(&text(r)) {
+                            values.push(text(r));
+                        }
+                    }
+                    values
+                        .into_iter()
+                        .map(|v| {
+                            let mut sub = p.clone();
+                            sub.runs.retain(|r| text(r) == v);
+                            (format!("{axis}={v}"), sub)
+                        })
+                        .collect()
+                }
+            };
+            for (name, sub) in &facets {
+                let (settings, ctrl) = report::plan_settings(sub, &control)
+                    .map_err(|e| if name.is_empty() { e } else { e.context(name) })?;
+                if settings.iter().all(|s| s.runs.is_empty()) {
+                    return Err(Error::bad_input(format!(
+                        "{}: no run is finished yet; nothing to report",
+                        dir.display()
+                    )));
+                }
+                let r = report::analyze(&settings, ctrl, column, *last)?;
+                let (dest, title) = if name.is_empty() {
+                    (out.clone(), format!("sweep {}", p.name))
+                } else {
+                    (out.join(name), format!("sweep {}, {name}", p.name))
+                };
+                r.write(&dest, &title)?;
+                if !name.is_empty() {
+                    println!("## {name}\n");
+                }
+                print!("{}", r.markdown());
+                println!(
+                    "\nwritten to {} (report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg)\n",
+                    dest.display()
+                );
+            }
             Ok(())
         }
     }
