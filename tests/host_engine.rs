@@ -5,7 +5,7 @@
 use psoc::chip::ledger::{Entry, Ledger};
 use psoc::host::run::{MaskMode, RunConfig, run};
 use psoc::host::{FixedMlp, HostScratch, QFormat, TanhUnit};
-use psoc::hw::{HwModel, Rounding};
+use psoc::hw::{FormatMode, HwModel, Rounding};
 use psoc::mask::{MaskBits, MaskSource, MaskVec};
 use psoc::nn::{Activation, Dropout, Init, LayerSpec, Masks, Mlp, MlpSpec, Tape};
 use rand::{Rng, SeedableRng};
@@ -39,7 +39,15 @@ fn model_with(word: u32, frac: u32, acc: u32, rounding: Rounding, saturate: bool
     fp.rounding = rounding;
     fp.saturate = saturate;
     fp.tanh_segments = segs;
+    fp.mode = FormatMode::Fixed;
     m.validate().unwrap();
+    m
+}
+
+/// The default architecture with its host in `fixed` mode (one Q16.10 format).
+fn fixed_default() -> HwModel {
+    let mut m = HwModel::default_model();
+    m.host.fixed_point.mode = FormatMode::Fixed;
     m
 }
 
@@ -181,7 +189,7 @@ fn outputs_stay_within_the_derived_error_bound() {
 /// 0.02 (1 % of the action range [−1, 1]; seed 6, 200 inputs).
 #[test]
 fn the_bound_is_useful_for_the_ddpg_actor() {
-    let model = HwModel::default_model();
+    let model = fixed_default();
     let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 6).unwrap();
     let d = Dropout::new(0.8, &[0]).unwrap();
     let f = FixedMlp::from_float(&net, &model.host, Some(&d)).unwrap();
@@ -312,16 +320,37 @@ fn saturations_are_counted_never_silent() {
         None,
     )
     .unwrap();
+    // A 24-bit accumulator of 16-bit words is watched in i32 lanes; a 36-bit one of 20-bit
+    // words in i64 lanes (compared with the same words in a provably safe 64-bit one).
+    let q20 = |acc| {
+        FixedMlp::from_float(
+            &small,
+            &model_with(20, 14, acc, Rounding::NearestEven, true, 64).host,
+            None,
+        )
+        .unwrap()
+    };
+    let (wide, wide_fast) = (q20(36), q20(64));
     assert!(!checked.all_layers_fast() && fast.all_layers_fast());
+    assert!(!wide.all_layers_fast() && wide_fast.all_layers_fast());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let mut s = HostScratch::default();
     let mut compared = 0;
     for _ in 0..200 {
         let x: Vec<f64> = (0..17).map(|_| 0.1 * (2.0 * unit(&mut rng) - 1.0)).collect();
-        let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
-        let (mut sa, mut sb) = (checked.new_saturations(), fast.new_saturations());
+        let (mut a, mut b, mut c) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+        let (mut sa, mut sb, mut sc) = (
+            checked.new_saturations(),
+            fast.new_saturations(),
+            wide.new_saturations(),
+        );
         checked.forward(&x, None, &mut s, &mut a, &mut sa).unwrap();
         fast.forward(&x, None, &mut s, &mut b, &mut sb).unwrap();
+        wide.forward(&x, None, &mut s, &mut c, &mut sc).unwrap();
+        let mut d = [0.0; 6];
+        wide_fast.forward(&x, None, &mut s, &mut d, &mut sc).unwrap();
+        assert_eq!(sc.total(), 0);
+        assert_eq!(c, d);
         if sa.total() == 0 {
             assert_eq!(a, b);
             compared += 1;
@@ -369,7 +398,7 @@ fn arithmetic_is_exact_where_it_should_be() {
 /// the host parameters (units, cycles per MAC, word and read widths), and its ledger posting.
 #[test]
 fn forward_cost_and_ledger_entries() {
-    let model = HwModel::default_model();
+    let model = fixed_default();
     let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 1).unwrap();
     let d = Dropout::new(0.8, &[0]).unwrap();
     let f = FixedMlp::from_float(&net, &model.host, Some(&d)).unwrap();
@@ -467,4 +496,147 @@ fn host_run_ideal_vs_hardware_masks() {
     }
     cfg.layers = vec![17, 0, 6];
     assert!(run(&model, &cfg).is_err());
+}
+
+/// A tanh unit between two formats (`auto` mode: pre-activation Q16.9 in, Q16.14 out) keeps
+/// its bound on every input word, and the bound is useful.
+#[test]
+fn tanh_unit_between_formats_stays_within_its_bound() {
+    for &(fi, fo, s) in &[(9, 14, 64), (12, 14, 64), (6, 13, 128), (14, 14, 32)] {
+        let fin = QFormat::new(16, fi, 32, Rounding::NearestEven, true).unwrap();
+        let fout = QFormat::new(16, fo, 32, Rounding::NearestEven, true).unwrap();
+        let t = TanhUnit::between(fin, fout, s).unwrap();
+        let (measured, bound) = (t.measured_max_error(), t.max_error_bound());
+        assert!(measured <= bound, "Q.{fi}→Q.{fo}: {measured} > {bound}");
+        assert!(
+            bound <= 3.0 * measured + fout.lsb(),
+            "Q.{fi}→Q.{fo}: {bound} loose vs {measured}"
+        );
+    }
+}
+
+fn auto_model(word: u32, acc: u32, headroom: u32) -> HwModel {
+    let mut m = HwModel::default_model();
+    let fp = &mut m.host.fixed_point;
+    fp.word_bits = word;
+    fp.acc_bits = acc;
+    fp.mode = FormatMode::Auto;
+    fp.headroom_bits = headroom;
+    m.validate().unwrap();
+    m
+}
+
+/// `auto` formats, 300 random networks (seed 11) with random dropout and a calibration set of
+/// 40 observations whose channels have scales from 0.05 to 40: on every calibration
+/// observation, under 5 random masks each, nothing overflows (the interval bound covers
+/// every mask, with no headroom at all), the output is within the derived bound, and each
+/// layer's measured error is within that layer's bound. An interval that forgot the dropped
+/// units, or a narrowing shift off by one, breaks the first or the second assertion.
+#[test]
+fn auto_formats_cover_the_calibration_set_under_every_mask() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let models = [
+        auto_model(16, 32, 0),
+        auto_model(12, 24, 0),
+        auto_model(16, 24, 0),
+    ];
+    let mut worst_ratio = 0.0f64;
+    for case in 0..300u64 {
+        let spec = random_spec(&mut rng);
+        let mut net = Mlp::new(&spec, case).unwrap();
+        let n_hidden = spec.layers.len() - 1;
+        let positions: Vec<usize> = (0..=n_hidden)
+            .filter(|_| rng.next_u64().is_multiple_of(2))
+            .collect();
+        let keep = 0.5 + 0.5 * unit(&mut rng);
+        let dropout = (!positions.is_empty()).then(|| Dropout::new(keep, &positions).unwrap());
+        net.set_dropout(dropout.clone()).unwrap();
+        let scales: Vec<f64> = (0..spec.input)
+            .map(|_| 0.05 * (800.0f64).powf(unit(&mut rng)))
+            .collect();
+        let cal: Vec<f64> = (0..40)
+            .flat_map(|_| {
+                scales
+                    .iter()
+                    .map(|s| s * (2.0 * unit(&mut rng) - 1.0))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let model = &models[case as usize % models.len()];
+        let fixed = FixedMlp::quantize(&net, &model.host, dropout.as_ref(), &cal).unwrap();
+        assert_eq!(fixed.formats().calibration_samples, 40);
+        assert_eq!(fixed.weight_saturations(), 0, "case {case}");
+        let mut src = TestSource(Xoshiro256PlusPlus::seed_from_u64(case + 7), keep);
+        let mut scratch = HostScratch::default();
+        for x in cal.chunks(spec.input) {
+            for _ in 0..5 {
+                let mut m = MaskVec::repeat(false, fixed.mask_bits());
+                src.fill(&mut m).unwrap();
+                let mref = (fixed.mask_bits() > 0).then_some(&m[..]);
+                let mut out = vec![0.0; fixed.output_dim()];
+                let mut sat = fixed.new_saturations();
+                fixed.forward(x, mref, &mut scratch, &mut out, &mut sat).unwrap();
+                assert_eq!(
+                    sat.total(),
+                    0,
+                    "case {case}: overflow {sat:?} with {:?}",
+                    fixed.formats().layers
+                );
+                let mut reference = vec![0.0; out.len()];
+                let bound = fixed.error_bound(x, mref, &mut reference).unwrap();
+                let (layers, overflowed) = fixed.layer_errors(x, mref).unwrap();
+                assert!(!overflowed);
+                assert_eq!(layers.last().unwrap().bound, bound);
+                for (k, l) in layers.iter().enumerate() {
+                    assert!(l.measured <= l.bound, "case {case} layer {k}: {l:?}");
+                }
+                for (o, r) in out.iter().zip(&reference) {
+                    let err = (o - r).abs();
+                    assert!(err <= bound, "case {case}: error {err} > bound {bound}");
+                    worst_ratio = worst_ratio.max(err / bound);
+                }
+            }
+        }
+    }
+    assert!(worst_ratio > 0.01, "worst error/bound ratio {worst_ratio}");
+}
+
+/// Where Q16.10 cannot hold the observations (HalfCheetah-like velocities up to ±40), `auto`
+/// gives the inputs the integer bits they need and nothing overflows, while `fixed` counts
+/// input saturations; where the values are small, `auto` spends the bits on fraction and its
+/// bound is tighter than Q16.10's (seed 3, 17 → 32 → 32 → 6, input dropout at keep 0.8).
+#[test]
+fn auto_formats_fit_the_ranges_q16_10_cannot() {
+    let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 3).unwrap();
+    let d = Dropout::new(0.8, &[0]).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+    for (scale, fixed_saturates) in [(40.0, true), (0.5, false)] {
+        let cal: Vec<f64> = (0..200 * 17)
+            .map(|_| scale * (2.0 * unit(&mut rng) - 1.0))
+            .collect();
+        let auto = FixedMlp::quantize(&net, &auto_model(16, 32, 1).host, Some(&d), &cal).unwrap();
+        let fixed = FixedMlp::from_float(&net, &fixed_default().host, Some(&d)).unwrap();
+        let mut src = TestSource(Xoshiro256PlusPlus::seed_from_u64(4), 0.8);
+        let (mut sa, mut sf) = (auto.new_saturations(), fixed.new_saturations());
+        let (mut ba, mut bf) = (0.0f64, 0.0f64);
+        let mut s = HostScratch::default();
+        let mut out = [0.0; 6];
+        let mut reference = [0.0; 6];
+        for x in cal.chunks(17) {
+            let mut m = MaskVec::repeat(false, 17);
+            src.fill(&mut m).unwrap();
+            auto.forward(x, Some(&m), &mut s, &mut out, &mut sa).unwrap();
+            fixed.forward(x, Some(&m), &mut s, &mut out, &mut sf).unwrap();
+            ba = ba.max(auto.error_bound(x, Some(&m), &mut reference).unwrap());
+            bf = bf.max(fixed.error_bound(x, Some(&m), &mut reference).unwrap());
+        }
+        assert_eq!(sa.total(), 0, "scale {scale}: auto overflowed {sa:?}");
+        assert_eq!(sf.input > 0, fixed_saturates, "scale {scale}: fixed {sf:?}");
+        if !fixed_saturates {
+            assert!(ba < bf, "scale {scale}: auto bound {ba} vs Q16.10 {bf}");
+        }
+    }
+    // Auto without a calibration set is an error naming the mode.
+    let e = FixedMlp::from_float(&net, &auto_model(16, 32, 1).host, Some(&d)).unwrap_err();
+    assert!(e.to_string().contains("auto"), "{e}");
 }

@@ -1,6 +1,7 @@
 //! The fixed-point MLP engine: a network quantized from a float [`Mlp`](crate::nn::Mlp), its forward
 //! pass with dropout as an AND of activation and mask bit, its cost, and the error bound of its outputs.
 
+use super::formats::{self, FloatLayer, FormatChoice, LayerFormat};
 use super::qformat::QFormat;
 use super::tanh::TanhUnit;
 use crate::chip::ledger::{Entry, Ledger};
@@ -86,17 +87,25 @@ impl ForwardCost {
     }
 }
 
+/// Columns per block of the tracked accumulation: the proof costs one pass over the outputs
+/// per block, so longer blocks are cheaper but fail sooner near the accumulator's edge.
+const TRACK_BLOCK: usize = 8;
+
 /// One quantized layer.
 #[derive(Debug, Clone, PartialEq)]
 struct FixedLayer {
     n_in: usize,
     n_out: usize,
     activation: Activation,
+    /// Fraction bits of this layer's words.
+    fmt: LayerFormat,
+    /// The tanh unit from the pre-activation format to the output format (tanh layers).
+    tanh: Option<TanhUnit>,
     /// Words, n_out × n_in row-major, 1/p folded into masked input columns.
     w: Vec<i32>,
     /// The same words transposed (n_in × n_out), for the column-at-a-time fast path.
     wt: Vec<i32>,
-    /// Biases at 2F fraction bits.
+    /// Biases at the accumulator's fraction bits.
     b: Vec<i64>,
     /// The float weights and biases after folding (the reference of the error bound).
     wf: Vec<f64>,
@@ -108,6 +117,16 @@ struct FixedLayer {
     /// Moreover every partial sum fits an i32: accumulate in 32-bit lanes (twice as many per
     /// vector); the result is the same integer.
     fast32: bool,
+    /// Not `fast`, but no i64 sum of the products can overflow: accumulate column-wise in
+    /// i64 in blocks of [`TRACK_BLOCK`] columns, prove before each block that no partial sum
+    /// can leave the accumulator's range inside it, and redo the layer on the checked path
+    /// only when the proof fails (same integers as the checked path either way).
+    tracked: bool,
+    /// max_j |w_ji| of each input column i (for the per-block proof).
+    col_max: Vec<i64>,
+    /// `tracked` in 32-bit lanes: the accumulator is at most 32 bits (so a proven partial
+    /// sum fits an i32), products of ≤ 16-bit words fit an i32, and so do the biases.
+    tracked32: bool,
     /// Biases as i32 (valid when `fast32`).
     b32: Vec<i32>,
     /// Offset of this layer's input mask inside one forward's mask bits, if masked.
@@ -126,8 +145,9 @@ pub struct HostScratch {
 /// A fixed-point MLP quantized from a float network.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixedMlp {
+    /// Word and accumulator widths, rounding, overflow rule; fraction bits of the input.
     fmt: QFormat,
-    tanh: TanhUnit,
+    formats: FormatChoice,
     layers: Vec<FixedLayer>,
     input: usize,
     keep: Option<f64>,
@@ -137,49 +157,90 @@ pub struct FixedMlp {
 }
 
 impl FixedMlp {
-    /// Quantize `net` for the host `host`, with dropout `dropout` (its positions must exist
-    /// in `net`; `None` = no dropout). Weights are rounded to nearest offline; 1/p is folded
-    /// into the weights that read a masked position. Networks with a concat input are not
-    /// actors and are rejected.
+    /// Quantize `net` for the host `host` in `fixed` mode (one Q format); see
+    /// [`FixedMlp::quantize`]. A host in `auto` mode needs a calibration set: this is an
+    /// error then.
     pub fn from_float(net: &Mlp, host: &HostParams, dropout: Option<&Dropout>) -> Result<FixedMlp> {
+        FixedMlp::quantize(net, host, dropout, &[])
+    }
+
+    /// Quantize `net` for the host `host`, with dropout `dropout` (its positions must exist
+    /// in `net`; `None` = no dropout), in the host's format mode: `fixed` ignores
+    /// `calibration`; `auto` chooses each layer's formats from the weights and from the
+    /// observations in `calibration` (whole input vectors back to back; see
+    /// [`super::formats`]). Weights are rounded to nearest offline; 1/p is folded into the
+    /// weights that read a masked position. Networks with a concat input are not actors and
+    /// are rejected.
+    pub fn quantize(
+        net: &Mlp,
+        host: &HostParams,
+        dropout: Option<&Dropout>,
+        calibration: &[f64],
+    ) -> Result<FixedMlp> {
         if net.extra_dim() != 0 {
             return Err(Error::bad_input(
                 "host engine: networks with a concat input (critics) are not run on the host",
             ));
         }
-        let fmt = QFormat::from_params(&host.fixed_point)?;
-        let tanh = TanhUnit::new(fmt, host.fixed_point.tanh_segments)?;
+        let base = QFormat::from_params(&host.fixed_point)?;
         if let Some(d) = dropout {
             d.check_fits(net.layers().len() - 1)?;
         }
+        // The float weights after folding 1/p into the columns that read a masked position.
+        let folded: Vec<(bool, Vec<f64>, Vec<f64>)> = (0..net.layers().len())
+            .map(|k| {
+                let masked = dropout.is_some_and(|d| d.positions().contains(&k));
+                let scale = match (masked, dropout) {
+                    (true, Some(d)) => 1.0 / d.keep,
+                    _ => 1.0,
+                };
+                let (wsrc, bsrc) = net.layer_params(k);
+                (masked, wsrc.iter().map(|w| w * scale).collect(), bsrc.to_vec())
+            })
+            .collect();
+        let float_layers: Vec<FloatLayer<'_>> = net
+            .layers()
+            .iter()
+            .zip(&folded)
+            .map(|(s, (masked, w, b))| FloatLayer {
+                n_in: s.n_in,
+                n_out: s.n_out,
+                activation: s.activation,
+                masked: *masked,
+                w,
+                b,
+            })
+            .collect();
+        let choice = formats::choose(&float_layers, &host.fixed_point, calibration)?;
+        let fmt = base.with_frac(choice.layers.first().map(|f| f.in_frac).unwrap_or(base.frac_bits));
         let mut layers = Vec::with_capacity(net.layers().len());
         let mut mask_bits = 0usize;
         let mut weight_saturations = 0u64;
-        let lsb = fmt.lsb();
         // Largest input word magnitude of each layer (for the fast-path proof).
         let mut in_max = 1u128 << (fmt.word_bits - 1);
-        for (k, s) in net.layers().iter().enumerate() {
-            let masked = dropout.is_some_and(|d| d.positions().contains(&k));
-            let scale = if masked {
-                1.0 / dropout.map(|d| d.keep).unwrap_or(1.0)
-            } else {
-                1.0
-            };
-            let (wsrc, bsrc) = net.layer_params(k);
-            let wf: Vec<f64> = wsrc.iter().map(|w| w * scale).collect();
-            let bf = bsrc.to_vec();
+        for ((s, (masked, wf, bf)), lf) in net.layers().iter().zip(folded).zip(&choice.layers) {
+            let wfmt = base.with_frac(lf.w_frac).with_nearest();
+            let lsb = wfmt.lsb();
             let mut w = Vec::with_capacity(wf.len());
             for &v in &wf {
-                let q = fmt.with_nearest().quantize(v);
+                let q = wfmt.quantize(v);
                 weight_saturations += q.overflowed as u64;
                 w.push(q.value as i32);
             }
             let mut b = Vec::with_capacity(bf.len());
             for &v in &bf {
-                let q = fmt.with_nearest().quantize(v);
+                let q = wfmt.quantize(v);
                 weight_saturations += q.overflowed as u64;
-                b.push(q.value << fmt.frac_bits);
+                b.push(q.value << lf.in_frac);
             }
+            let tanh = match s.activation {
+                Activation::Tanh => Some(TanhUnit::between(
+                    base.with_frac(lf.z_frac),
+                    base.with_frac(lf.y_frac),
+                    host.fixed_point.tanh_segments,
+                )?),
+                _ => None,
+            };
             let w_abs_row: Vec<f64> = w
                 .chunks_exact(s.n_in)
                 .map(|r| r.iter().map(|&q| (q as f64).abs() * lsb).sum())
@@ -197,7 +258,12 @@ impl FixedMlp {
             let worst = row_bounds.iter().copied().max().unwrap_or(0);
             let fast = worst <= fmt.acc_max() as u128;
             let fast32 = fast && worst <= i32::MAX as u128;
-            let b32: Vec<i32> = if fast32 {
+            let biases_fit32 = b.iter().all(|&v| v.unsigned_abs() <= fmt.acc_max() as u64);
+            let biggest_product = 1u128 << (2 * fmt.word_bits - 2);
+            let tracked =
+                !fast && (s.n_in as u128 + 1) * biggest_product + (fmt.acc_max() as u128) <= i64::MAX as u128;
+            let tracked32 = tracked && fmt.acc_bits <= 32 && fmt.word_bits <= 16 && biases_fit32;
+            let b32: Vec<i32> = if fast32 || tracked32 {
                 b.iter().map(|&v| v as i32).collect()
             } else {
                 Vec::new()
@@ -209,10 +275,18 @@ impl FixedMlp {
             } else {
                 None
             };
-            in_max = match s.activation {
-                Activation::Tanh => (tanh.eval(fmt.word_max()) as u128).max(1),
-                _ => 1u128 << (fmt.word_bits - 1),
+            in_max = match &tanh {
+                Some(t) => (t.eval(fmt.word_max()) as u128).max(1),
+                None => 1u128 << (fmt.word_bits - 1),
             };
+            let col_max: Vec<i64> = (0..s.n_in)
+                .map(|i| {
+                    w.chunks_exact(s.n_in)
+                        .map(|r| (r[i] as i64).abs())
+                        .max()
+                        .unwrap_or(0)
+                })
+                .collect();
             let mut wt = vec![0i32; w.len()];
             for (j, row) in w.chunks_exact(s.n_in).enumerate() {
                 for (i, &q) in row.iter().enumerate() {
@@ -223,6 +297,8 @@ impl FixedMlp {
                 n_in: s.n_in,
                 n_out: s.n_out,
                 activation: s.activation,
+                fmt: *lf,
+                tanh,
                 w,
                 wt,
                 b,
@@ -231,6 +307,9 @@ impl FixedMlp {
                 w_abs_row,
                 fast,
                 fast32,
+                tracked,
+                col_max,
+                tracked32,
                 b32,
                 mask_offset,
             });
@@ -238,7 +317,7 @@ impl FixedMlp {
         let cost = cost_of(&layers, net.input_dim(), host, &fmt, mask_bits);
         Ok(FixedMlp {
             fmt,
-            tanh,
+            formats: choice,
             layers,
             input: net.input_dim(),
             keep: dropout.map(|d| d.keep),
@@ -248,14 +327,23 @@ impl FixedMlp {
         })
     }
 
-    /// The Q format.
+    /// The Q format of the input words (word and accumulator widths, rounding, overflow rule
+    /// are those of every layer).
     pub fn format(&self) -> &QFormat {
         &self.fmt
     }
 
-    /// The tanh unit.
-    pub fn tanh_unit(&self) -> &TanhUnit {
-        &self.tanh
+    /// Every layer's fraction bits and the ranges they were chosen from.
+    pub fn formats(&self) -> &FormatChoice {
+        &self.formats
+    }
+
+    /// The largest error bound of the network's tanh units, output units (0 without tanh).
+    pub fn tanh_max_error(&self) -> f64 {
+        self.layers
+            .iter()
+            .filter_map(|l| l.tanh.as_ref().map(|t| t.max_error_bound()))
+            .fold(0.0, f64::max)
     }
 
     /// Input width.
@@ -377,7 +465,7 @@ impl FixedMlp {
             self.layer(l, &a, &mut b, &mut scratch.acc, &mut scratch.acc32, sat);
             std::mem::swap(&mut a, &mut b);
         }
-        let lsb = self.fmt.lsb();
+        let lsb = self.out_lsb();
         for (o, &q) in out.iter_mut().zip(&a) {
             *o = q as f64 * lsb;
         }
@@ -411,7 +499,7 @@ impl FixedMlp {
         sat: &mut Saturations,
     ) {
         let fmt = &self.fmt;
-        if l.fast32 {
+        let summed = if l.fast32 {
             // As below, in 32-bit lanes: every partial sum is proven to fit an i32.
             acc32.clear();
             acc32.extend_from_slice(&l.b32);
@@ -424,6 +512,7 @@ impl FixedMlp {
             }
             acc.clear();
             acc.extend(acc32.iter().map(|&v| v as i64));
+            true
         } else if l.fast {
             acc.clear();
             acc.extend_from_slice(&l.b);
@@ -435,7 +524,22 @@ impl FixedMlp {
                     *s += w as i64 * xi as i64;
                 }
             }
+            true
+        } else if l.tracked32 {
+            acc32.clear();
+            acc32.extend_from_slice(&l.b32);
+            let proven = tracked_blocks(l, a, fmt.acc_max() as i64, acc32, |s| s as i64, |x, w| x * w);
+            acc.clear();
+            acc.extend(acc32.iter().map(|&v| v as i64));
+            proven
+        } else if l.tracked {
+            acc.clear();
+            acc.extend_from_slice(&l.b);
+            tracked_blocks(l, a, fmt.acc_max() as i64, acc, |s| s, |x, w| x as i64 * w as i64)
         } else {
+            false
+        };
+        if !summed {
             acc.clear();
             acc.extend_from_slice(&l.b);
             // Sequential accumulation with the accumulator's overflow rule at every step.
@@ -450,15 +554,26 @@ impl FixedMlp {
                 *s = v;
             }
         }
+        let shift = l.fmt.narrow_shift();
         for (o, &s) in out.iter_mut().zip(acc.iter()) {
-            let n = fmt.narrow(s);
+            let n = fmt.narrow_by(s, shift);
             sat.output += n.overflowed as u64;
-            *o = match l.activation {
-                Activation::Relu => n.value.max(0),
-                Activation::Tanh => self.tanh.eval(n.value),
-                Activation::Linear => n.value,
+            *o = match (l.activation, &l.tanh) {
+                (Activation::Relu, _) => n.value.max(0),
+                (Activation::Tanh, Some(t)) => t.eval(n.value),
+                _ => n.value,
             } as i32;
         }
+    }
+
+    /// One LSB of the output words, real units.
+    fn out_lsb(&self) -> f64 {
+        let f = self
+            .layers
+            .last()
+            .map(|l| l.fmt.y_frac)
+            .unwrap_or(self.fmt.frac_bits);
+        self.fmt.with_frac(f).lsb()
     }
 
     /// The float reference of this network (the folded float weights, the same masks) on
@@ -469,11 +584,61 @@ impl FixedMlp {
     /// ReLU and linear pass it on, tanh adds the unit's error.
     pub fn error_bound(&self, x: &[f64], masks: Option<&MaskBits>, out: &mut [f64]) -> Result<f64> {
         self.check_io(x, masks, out)?;
-        let half_lsb = 0.5 * self.fmt.lsb();
-        let e_round = self.fmt.rounding_error();
+        let (acts, bounds) = self.reference(x, masks);
+        out.copy_from_slice(acts.last().map(|v| &v[..]).unwrap_or(x));
+        Ok(bounds.last().copied().unwrap_or(self.fmt.rounding_error()))
+    }
+
+    /// Per layer, the largest |fixed − float| of the layer's outputs on input `x` with
+    /// `masks`, measured, beside the bound of [`FixedMlp::error_bound`] for that layer (the
+    /// bound holds when the pass counted no overflow; the returned flag says whether it did).
+    pub fn layer_errors(&self, x: &[f64], masks: Option<&MaskBits>) -> Result<(Vec<LayerError>, bool)> {
+        let mut out = vec![0.0; self.output_dim()];
+        self.check_io(x, masks, &out)?;
+        let (acts, bounds) = self.reference(x, masks);
+        let mut sat = Saturations::default();
+        let (mut acc, mut acc32) = (Vec::new(), Vec::new());
+        let mut a: Vec<i32> = x
+            .iter()
+            .map(|&v| {
+                let q = self.fmt.quantize(v);
+                sat.input += q.overflowed as u64;
+                q.value as i32
+            })
+            .collect();
+        let mut errs = Vec::with_capacity(self.layers.len());
+        for ((l, float), &bound) in self.layers.iter().zip(&acts).zip(&bounds) {
+            if let (Some(off), Some(m)) = (l.mask_offset, masks) {
+                and_mask(&mut a, &m[off..off + l.n_in]);
+            }
+            let mut b = vec![0i32; l.n_out];
+            self.layer(l, &a, &mut b, &mut acc, &mut acc32, &mut sat);
+            let lsb = self.fmt.with_frac(l.fmt.y_frac).lsb();
+            let measured = b
+                .iter()
+                .zip(float)
+                .map(|(&q, f)| (q as f64 * lsb - f).abs())
+                .fold(0.0, f64::max);
+            errs.push(LayerError { measured, bound });
+            a = b;
+        }
+        for (o, &q) in out.iter_mut().zip(&a) {
+            *o = q as f64 * self.out_lsb();
+        }
+        Ok((errs, sat.total() > 0))
+    }
+
+    /// The float activations of every layer (folded float weights, the same masks) and the
+    /// error bound of every layer's outputs.
+    fn reference(&self, x: &[f64], masks: Option<&MaskBits>) -> (Vec<Vec<f64>>, Vec<f64>) {
         let mut act: Vec<f64> = x.to_vec();
-        let mut e = e_round; // input quantization
+        let mut e = self.fmt.rounding_error(); // input quantization
+        let mut acts = Vec::with_capacity(self.layers.len());
+        let mut bounds = Vec::with_capacity(self.layers.len());
         for l in &self.layers {
+            // Weights and biases were rounded to nearest at w_frac; narrowing rounds at z_frac.
+            let half_lsb = 0.5 * self.fmt.with_frac(l.fmt.w_frac).lsb();
+            let e_round = self.fmt.with_frac(l.fmt.z_frac).rounding_error();
             if let (Some(off), Some(m)) = (l.mask_offset, masks) {
                 for (v, bit) in act.iter_mut().zip(m[off..off + l.n_in].iter().by_vals()) {
                     if !bit {
@@ -492,27 +657,37 @@ impl FixedMlp {
                         .map(|(w, v)| w * v)
                         .sum::<f64>();
                 let mut ej = l.w_abs_row[j] * e + half_lsb * (x1 + 1.0) + e_round;
-                next[j] = match l.activation {
-                    Activation::Relu => z.max(0.0),
-                    Activation::Tanh => {
-                        ej += self.tanh.max_error_bound();
+                next[j] = match (l.activation, &l.tanh) {
+                    (Activation::Relu, _) => z.max(0.0),
+                    (Activation::Tanh, Some(t)) => {
+                        // tanh is 1-Lipschitz: the input's error passes at most unchanged.
+                        ej += t.max_error_bound();
                         z.tanh()
                     }
-                    Activation::Linear => z,
+                    _ => z,
                 };
                 e_next = e_next.max(ej);
             }
+            acts.push(next.clone());
+            bounds.push(e_next);
             act = next;
             e = e_next;
         }
-        out.copy_from_slice(&act);
-        Ok(e)
+        (acts, bounds)
     }
 
     /// The keep probability folded into the weights, if dropout is on.
     pub fn keep(&self) -> Option<f64> {
         self.keep
     }
+}
+
+/// One layer's output error: measured against the float network, and its derived bound
+/// (real units).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct LayerError {
+    pub measured: f64,
+    pub bound: f64,
 }
 
 impl QFormat {
@@ -523,6 +698,47 @@ impl QFormat {
             ..*self
         }
     }
+
+    /// The same widths and rules with `frac` fraction bits (a per-layer format).
+    pub(crate) fn with_frac(&self, frac: u32) -> QFormat {
+        QFormat {
+            frac_bits: frac,
+            ..*self
+        }
+    }
+}
+
+/// The tracked accumulation of layer `l` on input words `a` into `acc` (holding the biases),
+/// block by block. Inside a block a partial sum moves by at most m = Σ max_j|w_ji|·|x_i|
+/// over the block's columns, so |s| ≤ `max` − m before the block proves that none leaves the
+/// accumulator's range inside it. Returns false (and stops) when a proof fails; while they
+/// hold, the lane type cannot overflow and the sums are the checked path's.
+#[inline(always)]
+fn tracked_blocks<T: Copy + std::ops::AddAssign>(
+    l: &FixedLayer,
+    a: &[i32],
+    max: i64,
+    acc: &mut [T],
+    wide: impl Fn(T) -> i64,
+    mul: impl Fn(i32, i32) -> T,
+) -> bool {
+    for ((xs, cols), cm) in a
+        .chunks(TRACK_BLOCK)
+        .zip(l.wt.chunks(TRACK_BLOCK * l.n_out))
+        .zip(l.col_max.chunks(TRACK_BLOCK))
+    {
+        let m: i64 = xs.iter().zip(cm).map(|(&x, &c)| (x as i64).abs() * c).sum();
+        let lim = max - m;
+        if acc.iter().any(|&s| wide(s).abs() > lim) {
+            return false;
+        }
+        for (&xi, col) in xs.iter().zip(cols.chunks_exact(l.n_out)) {
+            for (s, &w) in acc.iter_mut().zip(col) {
+                *s += mul(xi, w);
+            }
+        }
+    }
+    true
 }
 
 /// AND every word of `a` with its mask bit (bit 0 → word 0).

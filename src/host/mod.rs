@@ -2,6 +2,8 @@
 //!
 //! * [`qformat`]: the Q format (word, fraction and accumulator widths, rounding, saturation);
 //! * [`tanh`]: the piecewise-linear tanh unit and its maximum error;
+//! * [`formats`]: each layer's fraction bits, one format for all (`fixed`) or chosen from the
+//!   weights and a calibration set (`auto`);
 //! * [`engine`]: [`FixedMlp`]: a network quantized from a float [`Mlp`], its forward pass, its cost in
 //!   MACs, cycles and memory reads ([`ForwardCost`]), and the error bound of its outputs;
 //! * [`run`]: the `psoc host run` workload (N forward passes with ideal or hardware masks).
@@ -19,10 +21,12 @@
 //! `nn` (the float network it quantizes), `mask`, `chip` (the ledger) and `hw`.
 
 pub mod engine;
+pub mod formats;
 pub mod qformat;
 pub mod run;
 pub mod tanh;
 
-pub use engine::{FixedMlp, ForwardCost, HostScratch, Saturations};
+pub use engine::{FixedMlp, ForwardCost, HostScratch, LayerError, Saturations};
+pub use formats::{FormatChoice, LayerFormat};
 pub use qformat::QFormat;
 pub use tanh::TanhUnit;

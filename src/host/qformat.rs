@@ -144,8 +144,15 @@ impl QFormat {
     /// bits with the rounding mode, then fit the word.
     #[inline]
     pub fn narrow(&self, acc: i64) -> Fit {
+        self.narrow_by(acc, self.frac_bits)
+    }
+
+    /// Narrow an accumulator value to a word by dropping `shift` fraction bits with the
+    /// rounding mode, then fitting the word (per-layer formats: shift = F_in + F_w − F_out).
+    #[inline]
+    pub fn narrow_by(&self, acc: i64, shift: u32) -> Fit {
         fit_bits64(
-            shift_round64(acc, self.frac_bits, self.rounding),
+            shift_round64(acc, shift, self.rounding),
             self.word_bits,
             self.saturate,
         )

@@ -11,7 +11,7 @@
 //! ([`MaskSource::host_compute`]) while the coprocessor keeps running; the report's ledger
 //! holds both sides.
 
-use super::{FixedMlp, ForwardCost, HostScratch, Saturations};
+use super::{FixedMlp, FormatChoice, ForwardCost, HostScratch, Saturations};
 use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
@@ -68,11 +68,15 @@ pub struct RunReport {
     pub masks: MaskMode,
     pub seed: u64,
     pub forwards: u64,
-    /// Q format and the tanh unit's guaranteed maximum error.
+    /// Q format (fraction bits of the input words) and the tanh units' guaranteed maximum
+    /// error.
     pub word_bits: u32,
     pub frac_bits: u32,
     pub acc_bits: u32,
     pub tanh_max_error: f64,
+    /// Every layer's fraction bits (`auto` mode: calibrated on inputs of the workload's own
+    /// distribution, drawn from a separate stream).
+    pub formats: FormatChoice,
     /// Cost of one forward pass (host side only).
     pub per_forward: ForwardCost,
     pub mask_bits_consumed: u64,
@@ -129,7 +133,11 @@ pub fn run(model: &HwModel, cfg: &RunConfig) -> Result<RunReport> {
     } else {
         Some(Dropout::new(cfg.keep, &cfg.dropout_at)?)
     };
-    let fixed = FixedMlp::from_float(&net, &model.host, dropout.as_ref())?;
+    // Calibration inputs: the workload's distribution, from a stream of their own.
+    let mut cal_rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x6361_6c69_6272_6174);
+    let n_cal = model.host.fixed_point.calibration_samples as usize * cfg.layers[0];
+    let calibration: Vec<f64> = (0..n_cal).map(|_| 2.0 * unit_f64(&mut cal_rng) - 1.0).collect();
+    let fixed = FixedMlp::quantize(&net, &model.host, dropout.as_ref(), &calibration)?;
     let cost = *fixed.cost();
     let nbits = fixed.mask_bits();
     let mut masks = MaskVec::repeat(false, nbits);
@@ -191,7 +199,8 @@ pub fn run(model: &HwModel, cfg: &RunConfig) -> Result<RunReport> {
         word_bits: fixed.format().word_bits,
         frac_bits: fixed.format().frac_bits,
         acc_bits: fixed.format().acc_bits,
-        tanh_max_error: fixed.tanh_unit().max_error_bound(),
+        tanh_max_error: fixed.tanh_max_error(),
+        formats: fixed.formats().clone(),
         per_forward: cost,
         mask_bits_consumed: nbits as u64 * cfg.forwards,
         saturations: sat,

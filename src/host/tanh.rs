@@ -4,7 +4,9 @@
 //!
 //! Segment width. The `tanh_segments` S segments cover [0, R] with R = S·h, and h is a power
 //! of two number of LSBs, h = 2^s·2^−F, so that the segment index is a shift and the position
-//! inside a segment is the low s bits (what a hardware unit does). s is chosen to minimise the
+//! inside a segment is the low s bits (what a hardware unit does). The table and the output
+//! may carry another number of fraction bits than the input (per-layer formats, `auto` mode);
+//! the bound below is then in output units, h in input units. s is chosen to minimise the
 //! error bound below; `docs/host.md` tabulates the result for the shipped formats.
 //!
 //! Error bound (derivation in `docs/host.md`). For an input word x (exact):
@@ -24,10 +26,14 @@ use crate::error::{Error, Result};
 /// max |tanh''(x)| = 4/(3√3), reached at x = atanh(1/√3) ≈ 0.658.
 pub const TANH_SECOND_DERIVATIVE_MAX: f64 = 0.769_800_358_919_501_2;
 
-/// A piecewise-linear tanh unit for one Q format.
+/// A piecewise-linear tanh unit from input words of one Q format to output words of another
+/// of the same width (the same format in `fixed` mode).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TanhUnit {
+    /// Format of the input words.
     fmt: QFormat,
+    /// Format of the output words (and of the table).
+    out: QFormat,
     segments: u32,
     /// Segment width is 2^shift LSBs.
     shift: u32,
@@ -37,9 +43,15 @@ pub struct TanhUnit {
 }
 
 impl TanhUnit {
-    /// A unit of `segments` segments in [2, 4096] for format `fmt`, with the segment width
-    /// that minimises the error bound.
+    /// A unit of `segments` segments in [2, 4096] for format `fmt` (input and output), with
+    /// the segment width that minimises the error bound.
     pub fn new(fmt: QFormat, segments: u32) -> Result<TanhUnit> {
+        TanhUnit::between(fmt, fmt, segments)
+    }
+
+    /// A unit from input format `fmt` to output format `out` (same word width), `segments` in
+    /// [2, 4096], with the segment width that minimises the error bound.
+    pub fn between(fmt: QFormat, out: QFormat, segments: u32) -> Result<TanhUnit> {
         if !(2..=4096).contains(&segments) {
             return Err(Error::out_of_range(
                 "host.fixed_point.tanh_segments",
@@ -49,7 +61,7 @@ impl TanhUnit {
         }
         let mut best: Option<TanhUnit> = None;
         for shift in 0..fmt.word_bits {
-            let u = TanhUnit::with_shift(fmt, segments, shift);
+            let u = TanhUnit::with_shift_between(fmt, out, segments, shift);
             if best.as_ref().is_none_or(|b| u.bound < b.bound) {
                 best = Some(u);
             }
@@ -59,31 +71,36 @@ impl TanhUnit {
 
     /// A unit with segment width 2^`shift` LSBs (for tests and the docs' table).
     pub fn with_shift(fmt: QFormat, segments: u32, shift: u32) -> TanhUnit {
+        TanhUnit::with_shift_between(fmt, fmt, segments, shift)
+    }
+
+    fn with_shift_between(fmt: QFormat, out: QFormat, segments: u32, shift: u32) -> TanhUnit {
         let h = fmt.lsb() * (shift as f64).exp2();
         let table: Vec<i64> = (0..=segments)
             .map(|j| {
                 // Table entries are computed offline: always round to nearest, saturate.
-                let y = (j as f64 * h).tanh() * (fmt.frac_bits as f64).exp2();
-                (y.round_ties_even() as i64).min(fmt.word_max())
+                let y = (j as f64 * h).tanh() * (out.frac_bits as f64).exp2();
+                (y.round_ties_even() as i64).min(out.word_max())
             })
             .collect();
         let e_table = table
             .iter()
             .enumerate()
-            .map(|(j, &t)| (fmt.to_f64(t) - (j as f64 * h).tanh()).abs())
+            .map(|(j, &t)| (out.to_f64(t) - (j as f64 * h).tanh()).abs())
             .fold(0.0, f64::max);
         let interp = h * h / 8.0 * TANH_SECOND_DERIVATIVE_MAX
             + e_table
-            + if shift == 0 { 0.0 } else { fmt.rounding_error() };
+            + if shift == 0 { 0.0 } else { out.rounding_error() };
         let r = segments as f64 * h;
         let last_word_reaches_tail = (segments as u128) << shift <= fmt.word_max() as u128;
         let tail = if last_word_reaches_tail {
-            (1.0 - r.tanh()) + (fmt.to_f64(table[segments as usize]) - r.tanh()).abs()
+            (1.0 - r.tanh()) + (out.to_f64(table[segments as usize]) - r.tanh()).abs()
         } else {
             0.0
         };
         TanhUnit {
             fmt,
+            out,
             segments,
             shift,
             table,
@@ -122,7 +139,7 @@ impl TanhUnit {
             let j = j as usize;
             let frac = (a & ((1u64 << self.shift) - 1)) as i128;
             let d = (self.table[j + 1] - self.table[j]) as i128;
-            self.table[j] + shift_round(d * frac, self.shift, self.fmt.rounding) as i64
+            self.table[j] + shift_round(d * frac, self.shift, self.out.rounding) as i64
         };
         if q < 0 { -y } else { y }
     }
@@ -136,7 +153,7 @@ impl TanhUnit {
         let stride = (end / (1 << 22)).max(1);
         let mut worst = 0.0f64;
         let mut check = |q: i64| {
-            let e = (self.fmt.to_f64(self.eval(q)) - self.fmt.to_f64(q).tanh()).abs();
+            let e = (self.out.to_f64(self.eval(q)) - self.fmt.to_f64(q).tanh()).abs();
             worst = worst.max(e);
         };
         let mut q = 0;

@@ -125,6 +125,39 @@ pub struct FixedPointParams {
     pub saturate: bool,
     /// Number of linear segments of the tanh unit over [0, tanh_range]. Range [2, 4096].
     pub tanh_segments: u32,
+    /// How the fraction bits of each layer are chosen. Absent = `fixed` (files written before
+    /// the mode existed); the shipped files name it.
+    #[serde(default)]
+    pub mode: FormatMode,
+    /// `auto` only: integer bits added above the calibrated range of every activation, for
+    /// observations larger than any in the calibration set (1 bit = twice the range).
+    /// Range [0, 8]. Default 1.
+    #[serde(default = "default_headroom_bits")]
+    pub headroom_bits: u32,
+    /// `auto` only: observations in the calibration set, the most recent ones acted on.
+    /// Range [1, 100000]. Default 1000.
+    #[serde(default = "default_calibration_samples")]
+    pub calibration_samples: u32,
+}
+
+fn default_headroom_bits() -> u32 {
+    1
+}
+
+fn default_calibration_samples() -> u32 {
+    1000
+}
+
+/// How the host's fixed-point formats are chosen (`host.fixed_point.mode`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FormatMode {
+    /// One format for every weight and activation: `frac_bits` fraction bits.
+    #[default]
+    Fixed,
+    /// Per layer, from the weight ranges and a calibration set of observations
+    /// (`frac_bits` is then unused); see `docs/host.md`.
+    Auto,
 }
 
 /// Which kind of mask generator the architecture has.
@@ -421,6 +454,13 @@ impl HwModel {
         int_range("host.fixed_point.frac_bits", fp.frac_bits, 0, fp.word_bits - 1)?;
         int_range("host.fixed_point.acc_bits", fp.acc_bits, fp.word_bits, 64)?;
         int_range("host.fixed_point.tanh_segments", fp.tanh_segments, 2, 4096)?;
+        int_range("host.fixed_point.headroom_bits", fp.headroom_bits, 0, 8)?;
+        int_range(
+            "host.fixed_point.calibration_samples",
+            fp.calibration_samples,
+            1,
+            100_000,
+        )?;
 
         let g = &self.mask_generator;
         match g.kind {

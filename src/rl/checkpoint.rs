@@ -202,6 +202,12 @@ impl Reader {
             .collect())
     }
 
+    /// Whether every payload byte was read (for optional trailing sections that older
+    /// checkpoints of the same version do not carry).
+    pub fn at_end(&self) -> bool {
+        self.pos == self.buf.len()
+    }
+
     /// Error unless every payload byte was read.
     pub fn finish(&self) -> Result<()> {
         if self.pos != self.buf.len() {

@@ -11,10 +11,12 @@
 //! are free). `float` + `hw:` masks: only what the masks cost. `float` otherwise: nothing
 //! (energy and time are reported as 0).
 
+use super::calibration::Calibration;
 use super::config::{HostKind, MaskSpec, TrainConfig};
+use super::hostlog::{HostEpoch, Requantization};
 use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
-use crate::host::{FixedMlp, HostScratch, Saturations};
+use crate::host::{FixedMlp, HostScratch, LayerError, Saturations};
 use crate::hw::{HostParams, HwModel};
 use crate::mask::{MaskBits, MaskSource, MaskVec};
 use crate::nn::{Masks, Mlp, Tape};
@@ -43,16 +45,29 @@ pub struct Acting {
     ledger: Ledger,
     forwards: u64,
     bits_drawn: u64,
+    /// The calibration set (`auto` formats on the fixed host only).
+    calibration: Option<Calibration>,
+    requantizations: Vec<Requantization>,
+    error_samples: u64,
+    layer_errors: Vec<LayerError>,
 }
+
+/// Every this many forward passes on the fixed host, one is also run against the float
+/// network to measure each layer's error (about 3 forward passes' worth of work).
+const ERROR_SAMPLE_STRIDE: u64 = 50;
 
 impl Acting {
     /// The acting path for an actor `net` (its dropout decides the mask width) with masks
-    /// from `source` (None without dropout).
+    /// from `source` (None without dropout). `calibration` is the host's calibration set
+    /// (needed, non-empty, by a fixed host in `auto` mode) and `updates` the learner updates
+    /// so far (for the log).
     pub fn new(
         cfg: &TrainConfig,
         model: &HwModel,
         net: &Mlp,
         source: Option<Box<dyn MaskSource>>,
+        calibration: Option<Calibration>,
+        updates: u64,
     ) -> Result<Acting> {
         let bits = net.mask_bits_per_sample();
         let supply = match (bits, source) {
@@ -75,16 +90,26 @@ impl Acting {
             ledger: Ledger::new(1.0 / model.host.clock_hz),
             forwards: 0,
             bits_drawn: 0,
+            calibration,
+            requantizations: Vec::new(),
+            error_samples: 0,
+            layer_errors: Vec::new(),
         };
-        a.sync(net)?;
+        a.sync(net, updates)?;
         Ok(a)
     }
 
-    /// Re-quantize the host's copy from the learner's float network (no-op on the float path).
-    pub fn sync(&mut self, net: &Mlp) -> Result<()> {
+    /// Re-quantize the host's copy from the learner's float network, choosing its formats
+    /// anew in `auto` mode from the calibration set (no-op on the float path).
+    pub fn sync(&mut self, net: &Mlp, updates: u64) -> Result<()> {
         if self.kind == HostKind::Fixed {
-            let f = FixedMlp::from_float(net, &self.host, net.dropout())?;
+            let cal = self.calibration.as_ref().map(|c| c.observations()).unwrap_or(&[]);
+            let f = FixedMlp::quantize(net, &self.host, net.dropout(), cal)?;
             self.sat.weight += f.weight_saturations();
+            self.requantizations.push(Requantization {
+                after_updates: updates,
+                formats: f.formats().clone(),
+            });
             self.fixed = Some(f);
         }
         Ok(())
@@ -115,6 +140,21 @@ impl Acting {
         match (&self.fixed, self.kind) {
             (Some(f), HostKind::Fixed) => {
                 let m = masked.then_some(&self.mask[..]);
+                if let Some(c) = &mut self.calibration {
+                    c.push(obs);
+                }
+                if self.forwards.is_multiple_of(ERROR_SAMPLE_STRIDE) {
+                    let (errs, overflowed) = f.layer_errors(obs, m)?;
+                    // The bound holds only without overflow; those passes show as counts.
+                    if !overflowed {
+                        self.error_samples += 1;
+                        self.layer_errors.resize(errs.len(), LayerError::default());
+                        for (acc, e) in self.layer_errors.iter_mut().zip(errs) {
+                            acc.measured = acc.measured.max(e.measured);
+                            acc.bound = acc.bound.max(e.bound);
+                        }
+                    }
+                }
                 f.forward(obs, m, &mut self.scratch, out, &mut self.sat)?;
                 let cost = *f.cost();
                 cost.post_datapath(&mut self.ledger);
@@ -173,12 +213,26 @@ impl Acting {
         self.bits_drawn
     }
 
-    /// Give back the mask source (to continue a trace across epochs).
-    pub fn into_source(self) -> Option<Box<dyn MaskSource>> {
-        match self.supply {
+    /// What the fixed host did this epoch (None on the float path).
+    pub fn host_epoch(&self, epoch: usize) -> Option<HostEpoch> {
+        (self.kind == HostKind::Fixed).then(|| HostEpoch {
+            epoch,
+            forwards: self.forwards,
+            saturations: self.sat,
+            requantizations: self.requantizations.clone(),
+            error_samples: self.error_samples,
+            layer_errors: self.layer_errors.clone(),
+        })
+    }
+
+    /// Give back the mask source (to continue a trace across epochs) and the calibration
+    /// set (to carry into the next epoch).
+    pub fn into_parts(self) -> (Option<Box<dyn MaskSource>>, Option<Calibration>) {
+        let src = match self.supply {
             Supply::Source(s) => Some(s),
             Supply::None => None,
-        }
+        };
+        (src, self.calibration)
     }
 }
 
@@ -226,7 +280,7 @@ mod tests {
         let model = HwModel::default_model();
         let n = net();
         let src: Box<dyn MaskSource> = Box::new(Ideal::new(0.8, 9).unwrap());
-        let mut a = Acting::new(cfg, &model, &n, Some(src)).unwrap();
+        let mut a = Acting::new(cfg, &model, &n, Some(src), None, 0).unwrap();
         let obs = vec![0.5; 32];
         let mut out = vec![0.0; 2];
         (0..episodes)
@@ -264,17 +318,25 @@ mod tests {
         let n = net();
         let mut cfg = TrainConfig::default();
         let mut outs = Vec::new();
+        let observations: Vec<Vec<f64>> = (0..20)
+            .map(|k| {
+                (0..32)
+                    .map(|i| ((i * 7 + k * 3) % 11) as f64 / 5.0 - 1.0)
+                    .collect()
+            })
+            .collect();
+        let mut cal = Calibration::new(32, 20);
+        for o in &observations {
+            cal.push(o);
+        }
         for host in [HostKind::Float, HostKind::Fixed] {
             cfg.host = Some(host);
             let src: Box<dyn MaskSource> = Box::new(Ideal::new(0.8, 4).unwrap());
-            let mut a = Acting::new(&cfg, &model, &n, Some(src)).unwrap();
+            let mut a = Acting::new(&cfg, &model, &n, Some(src), Some(cal.clone()), 0).unwrap();
             let mut o = Vec::new();
-            for k in 0..20 {
-                let obs: Vec<f64> = (0..32)
-                    .map(|i| ((i * 7 + k * 3) % 11) as f64 / 5.0 - 1.0)
-                    .collect();
+            for obs in &observations {
                 let mut out = vec![0.0; 2];
-                a.act(&n, &obs, &mut out).unwrap();
+                a.act(&n, obs, &mut out).unwrap();
                 o.extend(out);
             }
             let l = a.ledger();

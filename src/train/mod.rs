@@ -4,13 +4,17 @@
 //! * [`run`]: one run from its settings to its folder (`config.json`, `progress.csv`,
 //!   checkpoints), epochs, exact resume, divergence stop, parallel seeds;
 //! * [`acting`]: the acting path (mask source, fixed-point or float actor, ledger);
+//! * [`calibration`]: the fixed host's calibration set (`auto` formats), carried across epochs;
+//! * [`hostlog`]: `host-formats.jsonl`, the host's formats, overflows and errors per epoch;
 //! * [`progress`]: progress.csv, written and read with the csv crate.
 //!
 //! Offers the CLI runs to start, resume and compare. Depends on `rl`, `host`, `nn`, `env`,
 //! `mask` and `chip`.
 
 pub mod acting;
+pub mod calibration;
 pub mod config;
+pub mod hostlog;
 pub mod progress;
 pub mod run;
 

@@ -36,10 +36,13 @@
 //! once an epoch), for TRPO at every iteration (the policy only changes there).
 
 use super::acting::{Acting, MaskPlan};
-use super::config::{Algo, MaskSpec, TrainConfig};
+use super::calibration::Calibration;
+use super::config::{Algo, HostKind, MaskSpec, TrainConfig};
+use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
 use crate::env::Env;
 use crate::error::{Error, Result};
+use crate::hw::FormatMode;
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, Replay, StreamId};
 use crate::nn::{Dropout, Masks, Mlp, Tape, parse_positions};
 use crate::rl::baseline::LinearFeatureBaseline;
@@ -70,6 +73,7 @@ mod stream {
     pub const ACT_MASKS: u64 = 6;
     pub const LEARN_MASKS: u64 = 7;
     pub const INIT: u64 = 8;
+    pub const CALIBRATION: u64 = 9;
 }
 
 /// A seed for stream `stream` of epoch `epoch` of a run seeded `seed` (SplitMix64 mixing,
@@ -220,6 +224,11 @@ struct Run {
     trace_bits: u64,
     trace: Option<Box<dyn MaskSource>>,
     progress: Progress,
+    /// The fixed host's calibration set (`auto` formats only), carried across epochs.
+    calibration: Option<Calibration>,
+    host_log: HostLog,
+    /// The host's record of the epoch just run, written beside its progress row.
+    host_epoch: Option<HostEpoch>,
 }
 
 /// DDPG's columns.
@@ -453,8 +462,14 @@ impl Run {
             },
         };
         let cols = columns(cfg.algo);
+        let calibration = (cfg.host_kind() == HostKind::Fixed
+            && plan.model.host.fixed_point.mode == FormatMode::Auto)
+            .then(|| Calibration::new(od, plan.model.host.fixed_point.calibration_samples as usize));
         let mut run = Run {
             progress: Progress::new(&out.join("progress.csv"), &cols),
+            calibration,
+            host_log: HostLog::new(&out.join(HOST_LOG)),
+            host_epoch: None,
             out: out.to_path_buf(),
             plan,
             dropout,
@@ -472,6 +487,7 @@ impl Run {
         if let Some(r) = ck {
             run.load(r)?;
             run.progress = Progress::reopen(&out.join("progress.csv"), &cols, run.epoch)?;
+            run.host_log = HostLog::reopen(&out.join(HOST_LOG), run.epoch)?;
         }
         if let MaskSpec::Trace(p) = &run.plan.spec
             && run.dropout.is_some()
@@ -526,6 +542,11 @@ impl Run {
                 w.f64s(baseline.coeffs().unwrap_or(&[]));
             }
         }
+        // A trailing section: checkpoints of runs without it (older ones) end before it.
+        w.bool(self.calibration.is_some());
+        if let Some(c) = &self.calibration {
+            c.save(&mut w);
+        }
         w.write_atomic(&self.out.join("checkpoint.bin"))
     }
 
@@ -554,6 +575,15 @@ impl Run {
                 let c = r.f64s_any()?;
                 baseline.set_coeffs(has.then_some(c))?;
             }
+        }
+        let has_cal = !r.at_end() && r.bool()?;
+        match (&mut self.calibration, has_cal) {
+            (Some(c), true) => *c = Calibration::load(r, c.dim(), c.capacity())?,
+            (None, true) => {
+                return Err(r.error("calibration set in a checkpoint of a run whose host needs none"));
+            }
+            // A run that needs one resumes from a checkpoint without: the set restarts.
+            (_, false) => {}
         }
         r.finish()
     }
@@ -598,8 +628,17 @@ impl Run {
     }
 
     fn acting(&mut self, net: &Mlp, e: u64) -> Result<Acting> {
+        let mut cal = self.calibration.take();
+        if let Some(c) = &mut cal
+            && c.is_empty()
+        {
+            c.fill_by_rollout(
+                self.eval_env.as_mut(),
+                derive_seed(self.cfg.seed, e, stream::CALIBRATION),
+            )?;
+        }
         if net.mask_bits_per_sample() == 0 {
-            return Acting::new(&self.cfg, &self.plan.model, net, None);
+            return Acting::new(&self.cfg, &self.plan.model, net, None, cal, self.updates);
         }
         let src = match &self.plan.spec {
             MaskSpec::Trace(_) => self
@@ -608,7 +647,22 @@ impl Run {
                 .ok_or_else(|| Error::internal("trace source missing"))?,
             _ => self.source(e, stream::ACT_MASKS)?,
         };
-        Acting::new(&self.cfg, &self.plan.model, net, Some(src))
+        Acting::new(&self.cfg, &self.plan.model, net, Some(src), cal, self.updates)
+    }
+
+    /// Take back from an epoch's acting path what outlives it: the host's record of the
+    /// epoch, the calibration set, and a trace source with the bits it has read.
+    fn end_acting(&mut self, acting: Acting) {
+        self.host_epoch = acting.host_epoch(self.epoch);
+        let drawn = acting.bits_drawn();
+        let (src, cal) = acting.into_parts();
+        self.calibration = cal;
+        if let Some(src) = src
+            && let MaskSpec::Trace(_) = self.plan.spec
+        {
+            self.trace_bits += drawn;
+            self.trace = Some(src);
+        }
     }
 
     fn go(&mut self, rep: &Reporter) -> Result<RunSummary> {
@@ -629,6 +683,9 @@ impl Run {
             last_ret = row[cols.iter().position(|c| *c == "AverageReturn").unwrap()];
             self.epoch += 1;
             self.progress.push(&row)?;
+            if let Some(h) = self.host_epoch.take() {
+                self.host_log.push(&h)?;
+            }
             if self.epoch.is_multiple_of(self.cfg.checkpoint_every) || self.epoch == self.cfg.epochs {
                 self.checkpoint()?;
             }
@@ -776,7 +833,7 @@ impl Run {
                     ddpg.update(&batch, learn_masks.as_deref_mut().unwrap(), &mut st)?;
                     self.updates += 1;
                     if requant > 0 && self.updates.is_multiple_of(requant) {
-                        acting.sync(&ddpg.actor)?;
+                        acting.sync(&ddpg.actor, self.updates)?;
                     }
                 }
             }
@@ -796,17 +853,11 @@ impl Run {
         if !ddpg.params_finite() {
             return Err(Error::internal("diverged: a network parameter is not finite"));
         }
-        let ledger = acting.ledger();
-        let sat = acting.saturations().total();
-        let drawn = acting.bits_drawn();
-        if let Some(src) = acting.into_source()
-            && let MaskSpec::Trace(_) = self.plan.spec
-        {
-            self.trace_bits += drawn;
-            self.trace = Some(src);
-        }
         let actor = ddpg.actor.clone();
         let (pn, qn) = (weight_sq(&ddpg.actor).sqrt(), weight_sq(&ddpg.critic).sqrt());
+        let ledger = acting.ledger();
+        let sat = acting.saturations().total();
+        self.end_acting(acting);
         let (rets, drets) = self.evaluate(&actor, e, p.eval_samples, p.discount)?;
         let (m, sd, mx, mn) = stats(&rets);
         let (em, esd, emx, emn) = stats(&es_returns);
@@ -917,13 +968,7 @@ impl Run {
         self.env_steps += steps as u64;
         let ledger = acting.ledger();
         let sat = acting.saturations().total();
-        let drawn = acting.bits_drawn();
-        if let Some(src) = acting.into_source()
-            && let MaskSpec::Trace(_) = self.plan.spec
-        {
-            self.trace_bits += drawn;
-            self.trace = Some(src);
-        }
+        self.end_acting(acting);
         let Learner::Trpo { trpo, baseline } = &mut self.learner else {
             unreachable!()
         };
