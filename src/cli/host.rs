@@ -5,7 +5,7 @@
 use crate::chip::ledger::ledger_table;
 use crate::error::{Error, Result};
 use crate::host::run::{MAX_FORWARDS, MaskMode, RunConfig, RunReport, run as run_host};
-use crate::hw::HwModel;
+use crate::hw::{FormatMode, HwModel};
 use crate::nn::parse_positions;
 use crate::report::{eng, render_table};
 use clap::{Args as ClapArgs, Subcommand, ValueEnum};
@@ -146,13 +146,60 @@ pub fn human(r: &RunReport, origin: &str) -> String {
         r.forwards,
         r.seed
     );
+    let f = &r.formats;
     s += &format!(
-        "format: {}-bit words with {} fraction bits, {}-bit accumulator; tanh unit max error {}\n\n",
+        "format: {}-bit words, {}-bit accumulator, mode {}{}; tanh unit max error {}\n",
         r.word_bits,
-        r.frac_bits,
         r.acc_bits,
+        match f.mode {
+            FormatMode::Fixed => "fixed",
+            FormatMode::Auto => "auto",
+        },
+        match f.mode {
+            FormatMode::Fixed => format!(" ({} fraction bits everywhere)", r.frac_bits),
+            FormatMode::Auto => format!(", calibrated on {} inputs", f.calibration_samples),
+        },
         eng(r.tanh_max_error, "")
     );
+    let rows: Vec<Vec<String>> = f
+        .layers
+        .iter()
+        .zip(&f.ranges)
+        .enumerate()
+        .map(|(k, (l, g))| {
+            let num = |v: f64| {
+                if f.mode == FormatMode::Auto {
+                    eng(v, "")
+                } else {
+                    "-".into()
+                }
+            };
+            vec![
+                (k + 1).to_string(),
+                l.in_frac.to_string(),
+                l.w_frac.to_string(),
+                l.z_frac.to_string(),
+                l.y_frac.to_string(),
+                num(g.input_max),
+                num(g.weight_max),
+                num(g.preactivation_max),
+            ]
+        })
+        .collect();
+    s += &render_table(
+        &[
+            "layer",
+            "in_frac",
+            "w_frac",
+            "z_frac",
+            "y_frac",
+            "input_max",
+            "weight_max",
+            "preact_max",
+        ],
+        &rows,
+    );
+    s.push('\n');
     s += &render_table(
         &["per_forward", "value"],
         &[
