@@ -38,11 +38,12 @@ fn failed(r: &Report) -> Vec<&'static str> {
 #[test]
 fn ideal_passes_everything_at_half_and_point_eight() {
     // Fixed seeds 1 and 2 (stream 0, the stream `psoc masks analyze --ideal --seed S` uses);
-    // 2^22 bits (4 Mbit) each. At α = 0.01 a correct battery fails one of its ≤ 15 tests on
-    // about 14 % of seeds (seed 3 is such a seed), so these two seeds were picked among those
-    // that pass; that the failure rate is α and no more is pinned by
-    // `false_failure_rate_matches_alpha`. What this test catches is a systematic defect at
-    // realistic sizes (4 Mbit gives every test high power against a wrong null law).
+    // 2^22 bits (4 Mbit) each. The verdict is family-wise at α = 0.01, so a correct battery
+    // fails a given seed with probability ≤ 0.01 (before issue 12 the per-test verdicts
+    // failed about 14 % of seeds, and these two seeds were fixed then as passing ones); the
+    // rate itself is pinned by `false_failure_rate_matches_alpha` and docs/quality.md's
+    // calibration table. What this test catches is a systematic defect at realistic sizes
+    // (4 Mbit gives every test high power against a wrong null law).
     for seed in [1u64, 2] {
         for (p, lanes) in [(0.5, 1u32), (0.5, 32), (0.8, 1), (0.8, 32)] {
             let r = ideal_report(p, seed, 0, 1 << 22, lanes, 0.01);
@@ -81,24 +82,30 @@ fn false_failure_rate_matches_alpha() {
     // consistent with Binomial(200, 0.05): exact two-sided p-value ≥ 0.001 (that bound is
     // loose enough for 17 tests at once, and catches a test whose p-values are not uniform,
     // e.g. a wrong null distribution giving 25+ or ≤ 1 failures). p = ½ with one lane runs
-    // the NIST tests; p = 0.8 with 8 lanes runs the lane tests.
+    // the NIST tests; p = 0.8 with 8 lanes runs the lane tests. Rank and spectral run at both
+    // (2^16 bits is too short for linear complexity's 200 blocks). The battery's family-wise
+    // FAIL must then be rare: at most 10 + 3σ ≈ 19 of the 200 streams.
     let alpha = 0.05;
     let seeds = 200u64;
     for (p, lanes) in [(0.5, 1u32), (0.8, 8)] {
         let mut fails = std::collections::BTreeMap::<&str, u64>::new();
         let mut runs = std::collections::BTreeMap::<&str, u64>::new();
+        let mut battery_fails = 0;
         for s in 0..seeds {
             let r = ideal_report(p, 0x5eed, s, 1 << 16, lanes, alpha);
+            battery_fails += u64::from(r.verdict == Verdict::Fail);
             for t in &r.tests {
                 if t.verdict != Verdict::Skipped {
                     *runs.entry(t.name).or_default() += 1;
                 }
-                if t.verdict == Verdict::Fail {
+                // Each test's own p-value (the verdict is family-wise, Holm-adjusted).
+                if t.p_value.is_some_and(|p| p < alpha) {
                     *fails.entry(t.name).or_default() += 1;
                 }
             }
         }
-        assert!(runs.len() >= if p == 0.5 { 15 } else { 8 }, "{runs:?}");
+        assert!(runs.len() >= if p == 0.5 { 17 } else { 11 }, "{runs:?}");
+        assert!(runs.contains_key("binary_rank") && runs.contains_key("spectral_dft"));
         for (name, &n) in &runs {
             assert_eq!(n, seeds, "{name} must run on every stream");
             let k = fails.get(name).copied().unwrap_or(0);
@@ -108,6 +115,10 @@ fn false_failure_rate_matches_alpha() {
                 "p = {p}: {name} failed {k} of {n} times at α = {alpha} (binomial p-value {pv:.2e})"
             );
         }
+        assert!(
+            battery_fails <= 19,
+            "p = {p}: the battery failed {battery_fails} of 200 perfect streams"
+        );
     }
 }
 

@@ -1,5 +1,6 @@
-//! `psoc masks record|dump|analyze`: record mask traces, export them, and run the quality
-//! battery on a trace or straight on a source.
+//! `psoc masks record|dump|analyze|calibrate|power`: record mask traces, export them, run the
+//! quality battery on a trace or straight on a source, measure its false-failure rates over
+//! many seeds, and the bits it needs to detect a source.
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::hw::HwModel;
@@ -114,10 +115,61 @@ pub enum MasksCmd {
         /// Bits to draw from a source (ignored for a trace). Default 2^20, range [1, 2^31].
         #[arg(long, value_name = "N")]
         bits: Option<u64>,
-        /// Significance level of every test, range (0, 0.5]. Default 0.01.
+        /// Family-wise significance level (Holm over the tests that run), range (0, 0.5].
         #[arg(long, value_name = "A", default_value_t = 0.01)]
         alpha: f64,
+        /// Adjusted p-values below W (and not below alpha) are WEAK. Default 5·alpha, range
+        /// [alpha, 1].
+        #[arg(long, value_name = "W")]
+        weak: Option<f64>,
         /// Print the report as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The battery's false-failure rates over many seeds of a source (normally --ideal):
+    /// per test and family-wise, beside the bound α + 3σ. Exit 3 when a rate exceeds it.
+    Calibrate {
+        #[command(flatten)]
+        source: SourceArgs,
+        /// Bits per stream, range [1, 2^31].
+        #[arg(long, value_name = "N", default_value_t = 1_000_000)]
+        bits: u64,
+        /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^6].
+        #[arg(long, value_name = "N", default_value_t = 1000)]
+        streams: u64,
+        #[arg(long, value_name = "A", default_value_t = 0.01)]
+        alpha: f64,
+        /// Threads (the table does not depend on it).
+        #[arg(long, value_name = "J", default_value_t = 1)]
+        jobs: usize,
+        #[arg(long)]
+        json: bool,
+        /// Also write the table as JSON to this file (atomically).
+        #[arg(long, value_name = "FILE.json")]
+        out: Option<PathBuf>,
+        /// Also write every stream's p-values (seed, test, p_value, p_holm) as CSV.
+        #[arg(long, value_name = "FILE.csv")]
+        pvalues: Option<PathBuf>,
+    },
+    /// The bits the battery needs to detect a source: the battery on --seeds streams at
+    /// 2^K, 2^(K+1), … bits until it fails at least --power of them or --max-bits is reached.
+    Power {
+        #[command(flatten)]
+        source: SourceArgs,
+        /// Streams per size: seeds --seed … --seed + N − 1. Range [1, 1000].
+        #[arg(long, value_name = "N", default_value_t = 10)]
+        seeds: u64,
+        /// Share of the streams that must fail, range (0, 1].
+        #[arg(long, value_name = "P", default_value_t = 0.8)]
+        power: f64,
+        /// First size, bits (rounded up to a multiple of the lanes). Default 2^14.
+        #[arg(long, value_name = "N", default_value_t = 1 << 14)]
+        from_bits: u64,
+        /// Largest size, bits, range [1, 2^31]. Default 2^28.
+        #[arg(long, value_name = "N", default_value_t = 1 << 28)]
+        max_bits: u64,
+        #[arg(long, value_name = "A", default_value_t = 0.01)]
+        alpha: f64,
         #[arg(long)]
         json: bool,
     },
@@ -132,8 +184,37 @@ pub fn run(args: &Args) -> Result<()> {
             source,
             bits,
             alpha,
+            weak,
             json,
-        } => analyze(file.as_deref(), source, *bits, *alpha, *json),
+        } => analyze(file.as_deref(), source, *bits, *alpha, *weak, *json),
+        MasksCmd::Calibrate {
+            source,
+            bits,
+            streams,
+            alpha,
+            jobs,
+            json,
+            out,
+            pvalues,
+        } => calibrate(
+            source,
+            *bits,
+            *streams,
+            *alpha,
+            *jobs,
+            *json,
+            out.as_deref(),
+            pvalues.as_deref(),
+        ),
+        MasksCmd::Power {
+            source,
+            from_bits,
+            max_bits,
+            alpha,
+            json,
+            seeds,
+            power: share,
+        } => power(source, *seeds, *share, *from_bits, *max_bits, *alpha, *json),
     }
 }
 
@@ -490,9 +571,24 @@ fn vcd_period_ps(h: &TraceHeader) -> u64 {
 }
 
 /// `psoc masks analyze`.
-pub fn analyze(file: Option<&Path>, a: &SourceArgs, bits: Option<u64>, alpha: f64, json: bool) -> Result<()> {
+pub fn analyze(
+    file: Option<&Path>,
+    a: &SourceArgs,
+    bits: Option<u64>,
+    alpha: f64,
+    weak: Option<f64>,
+    json: bool,
+) -> Result<()> {
     if !(alpha > 0.0 && alpha <= 0.5) {
         return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
+    }
+    let weak = weak.unwrap_or_else(|| quality::default_weak(alpha));
+    if !(weak >= alpha && weak <= 1.0) {
+        return Err(Error::out_of_range(
+            "--weak",
+            weak,
+            &format!("[alpha = {alpha}, 1]"),
+        ));
     }
     let report = match file {
         Some(path) => {
@@ -509,7 +605,7 @@ pub fn analyze(file: Option<&Path>, a: &SourceArgs, bits: Option<u64>, alpha: f6
             let (h, words) = trace::read_trace(path)?;
             let p = a.keep.unwrap_or(h.keep_p);
             let src = format!("{} ({}, seed {})", path.display(), h.arch_name, h.seed);
-            quality::analyze(&src, &words, h.bit_count, h.lanes, p, alpha)?
+            quality::analyze_with(&src, &words, h.bit_count, h.lanes, p, alpha, weak)?
         }
         None => {
             let mut s = open_source(a)?;
@@ -517,7 +613,7 @@ pub fn analyze(file: Option<&Path>, a: &SourceArgs, bits: Option<u64>, alpha: f6
             check_bits(n, s.lanes, quality::MAX_BITS, "analyze")?;
             let words = draw(s.source.as_mut(), n)?;
             let src = format!("{} (seed {})", s.header.arch_name, a.seed);
-            quality::analyze(&src, &words, n, s.lanes, s.source.keep_p(), alpha)?
+            quality::analyze_with(&src, &words, n, s.lanes, s.source.keep_p(), alpha, weak)?
         }
     };
     if json {
@@ -533,9 +629,190 @@ pub fn analyze(file: Option<&Path>, a: &SourceArgs, bits: Option<u64>, alpha: f6
         Err(Error {
             kind: ErrorKind::TestFailed,
             message: format!(
-                "{} of {} tests failed at alpha = {}",
+                "{} of {} tests failed family-wise (Holm) at alpha = {}",
                 report.tests_failed, report.tests_run, alpha
             ),
         })
     }
+}
+
+/// The battery on `bits` bits of `a`'s source at seed `seed`.
+fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<quality::Report> {
+    let mut a = a.clone();
+    a.seed = seed;
+    let mut s = open_source(&a)?;
+    check_bits(bits, s.lanes, quality::MAX_BITS, "battery")?;
+    let words = draw(s.source.as_mut(), bits)?;
+    let src = format!("{} (seed {seed})", s.header.arch_name);
+    quality::analyze(&src, &words, bits, s.lanes, s.source.keep_p(), alpha)
+}
+
+/// `psoc masks calibrate`.
+pub fn calibrate(
+    a: &SourceArgs,
+    bits: u64,
+    streams: u64,
+    alpha: f64,
+    jobs: usize,
+    json: bool,
+    out: Option<&Path>,
+    pvalues: Option<&Path>,
+) -> Result<()> {
+    if !(alpha > 0.0 && alpha <= 0.5) {
+        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
+    }
+    if !(1..=1_000_000).contains(&streams) {
+        return Err(Error::out_of_range("--streams", streams, "[1, 1000000]"));
+    }
+    if !(1..=256).contains(&jobs) {
+        return Err(Error::out_of_range("--jobs", jobs, "[1, 256]"));
+    }
+    // Fail on a bad source before starting threads.
+    let name = open_source(a)?.header.arch_name;
+    let first = a.seed;
+    let slots: Vec<std::sync::Mutex<Option<Result<quality::Report>>>> =
+        (0..streams).map(|_| std::sync::Mutex::new(None)).collect();
+    let next = std::sync::atomic::AtomicU64::new(0);
+    std::thread::scope(|sc| {
+        for _ in 0..jobs {
+            sc.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if i >= streams {
+                        break;
+                    }
+                    let r = battery_at(a, first + i, bits, alpha);
+                    *slots[i as usize].lock().expect("slot") = Some(r);
+                }
+            });
+        }
+    });
+    let mut reports = Vec::with_capacity(streams as usize);
+    for s in slots {
+        reports.push(s.into_inner().expect("slot").expect("every stream ran")?);
+    }
+    let table = quality::calibration::tabulate(&name, first, &reports);
+    if let Some(p) = pvalues {
+        let mut csv = String::from("seed,test,p_value,p_holm\n");
+        for (i, r) in reports.iter().enumerate() {
+            for t in &r.tests {
+                if let (Some(pv), Some(pa)) = (t.p_value, t.p_adjusted) {
+                    csv += &format!("{},{},{pv:e},{pa:e}\n", first + i as u64, t.name);
+                }
+            }
+        }
+        crate::report::write_atomic(p, csv.as_bytes())?;
+    }
+    let text = serde_json::to_string_pretty(&table)
+        .map_err(|e| Error::internal(format!("calibration JSON: {e}")))?;
+    if let Some(p) = out {
+        crate::report::write_atomic(p, text.as_bytes())?;
+    }
+    if json {
+        println!("{text}");
+    } else {
+        print!("{}", table.render_text());
+    }
+    let over: Vec<&str> = table
+        .tests
+        .iter()
+        .filter(|t| !t.within_bound)
+        .map(|t| t.name)
+        .collect();
+    if table.battery_within_bound && over.is_empty() {
+        Ok(())
+    } else {
+        Err(Error {
+            kind: ErrorKind::TestFailed,
+            message: format!(
+                "false-failure rates above their bounds: {}{}",
+                if table.battery_within_bound {
+                    ""
+                } else {
+                    "the battery; "
+                },
+                over.join(", ")
+            ),
+        })
+    }
+}
+
+/// `psoc masks power`.
+pub fn power(
+    a: &SourceArgs,
+    seeds: u64,
+    share: f64,
+    from: u64,
+    max: u64,
+    alpha: f64,
+    json: bool,
+) -> Result<()> {
+    if !(alpha > 0.0 && alpha <= 0.5) {
+        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
+    }
+    if !(1..=1000).contains(&seeds) {
+        return Err(Error::out_of_range("--seeds", seeds, "[1, 1000]"));
+    }
+    if !(share > 0.0 && share <= 1.0) {
+        return Err(Error::out_of_range("--power", share, "(0, 1]"));
+    }
+    if !(1..=quality::MAX_BITS).contains(&max) || from == 0 || from > max {
+        return Err(Error::out_of_range(
+            "--from-bits/--max-bits",
+            format!("{from}/{max}"),
+            &format!("1 ≤ from ≤ max ≤ 2^31 = {}", quality::MAX_BITS),
+        ));
+    }
+    let s = open_source(a)?;
+    let lanes = u64::from(s.lanes);
+    let mut steps = Vec::new();
+    let mut detected = None;
+    let mut n = from.div_ceil(lanes) * lanes;
+    while n <= max {
+        let reports = (0..seeds)
+            .map(|i| battery_at(a, a.seed + i, n, alpha))
+            .collect::<Result<Vec<_>>>()?;
+        let step = quality::calibration::DetectionStep::of(n, &reports);
+        if !json {
+            let tests: Vec<String> = step
+                .failing_tests
+                .iter()
+                .map(|(t, c)| format!("{t} ({c})"))
+                .collect();
+            println!(
+                "{:>12} bits: {} of {} streams fail  {}",
+                n,
+                step.failed_streams,
+                seeds,
+                tests.join(", ")
+            );
+        }
+        let hit = step.share >= share;
+        steps.push(step);
+        if hit {
+            detected = Some(n);
+            break;
+        }
+        n *= 2;
+    }
+    let d = quality::calibration::Detection {
+        source: s.header.arch_name.clone(),
+        keep_p: s.source.keep_p(),
+        first_seed: a.seed,
+        seeds,
+        alpha,
+        power: share,
+        steps,
+        detected_at_bits: detected,
+    };
+    if json {
+        let text = serde_json::to_string_pretty(&d).map_err(|e| Error::internal(e.to_string()))?;
+        println!("{text}");
+    } else {
+        match detected {
+            Some(b) => println!("detected at {b} bits (≥ {share} of {seeds} streams fail)"),
+            None => println!("not detected up to {max} bits"),
+        }
+    }
+    Ok(())
 }

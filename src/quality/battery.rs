@@ -3,18 +3,22 @@
 //! A mask source should emit i.i.d. Bernoulli(p) bits, lane by lane and across lanes. The
 //! battery tests that null hypothesis with tests that fit a Bernoulli(p) source at any p
 //! ([`sequence`]: exact binomial, blocked χ², pairs, run lengths, autocorrelation), tests of
-//! multi-lane structure ([`lanes`]: cross-lane correlation, per-lane bias), and, where
-//! p = ½, the NIST SP 800-22 tests that assume a fair source ([`nist`]). Every test reports
-//! its statistic, its p-value and a pass/fail verdict at the significance level α; the run
-//! passes when every test that ran passes.
+//! multi-lane structure ([`lanes`]: cross-lane correlation, per-lane bias), tests of linear
+//! and periodic structure at any p ([`linear`]: binary rank, linear complexity;
+//! [`spectral`]: the DFT test), on the stream and pooled over the lanes, and, where p = ½,
+//! the NIST SP 800-22 tests that assume a fair source ([`nist`]).
 //!
-//! Each test is one verdict with false-failure probability α under the null hypothesis:
+//! Each test gives one p-value with false-failure probability α under the null hypothesis:
 //! tests with several sub-statistics combine them into one (Box–Pierce over the 16 lags,
-//! a χ² sum over lane pairs) rather than failing on the worst of many.
+//! a χ² sum over lane pairs) rather than failing on the worst of many. The battery's verdict
+//! is family-wise: Holm's step-down adjustment over every test that ran, FAIL when an
+//! adjusted p-value is below α (so a perfect stream fails with probability ≤ α, however many
+//! tests run), WEAK when the smallest is below the weak threshold, else PASS.
 
 use super::bits::Bits;
+use super::verdict::holm;
 use super::verdict::{TestResult, Verdict};
-use super::{lanes, nist, sequence, stats};
+use super::{lanes, linear, nist, sequence, spectral, stats};
 use crate::error::{Error, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -33,24 +37,29 @@ pub struct Report {
     pub cycles: u64,
     /// The keep probability tested against.
     pub keep_p: f64,
-    /// Significance level of every test.
+    /// Family-wise significance level.
     pub alpha: f64,
+    /// Adjusted p-values in [α, weak) make a test (and the run) WEAK.
+    pub weak: f64,
     /// Measured keep rate and its exact (Clopper–Pearson) interval at confidence 1 − α.
     pub keep_rate: f64,
     pub keep_rate_ci_low: f64,
     pub keep_rate_ci_high: f64,
     pub tests: Vec<TestResult>,
-    /// Tests run, failed.
+    /// Tests run; failed and weak on their Holm-adjusted p-values.
     pub tests_run: usize,
     pub tests_failed: usize,
-    /// `pass` when every test that ran passed, else `fail`.
+    pub tests_weak: usize,
+    /// Tests whose own (unadjusted) p-value is below α, for comparison.
+    pub tests_below_alpha_unadjusted: usize,
+    /// `fail` when a test fails family-wise, else `weak` when one is weak, else `pass`.
     pub verdict: Verdict,
 }
 
 impl Report {
-    /// True when every test that ran passed.
+    /// True unless the battery failed (a WEAK run is not a failure).
     pub fn all_passed(&self) -> bool {
-        self.verdict == Verdict::Pass
+        self.verdict != Verdict::Fail
     }
 
     /// A test's result by name.
@@ -64,8 +73,8 @@ impl Report {
         let _ = writeln!(s, "source: {}", self.source);
         let _ = writeln!(
             s,
-            "bits: {}  lanes: {}  cycles: {}  keep_p: {}  alpha: {}",
-            self.bits, self.lanes, self.cycles, self.keep_p, self.alpha
+            "bits: {}  lanes: {}  cycles: {}  keep_p: {}  alpha: {} (family-wise, Holm)  weak below: {}",
+            self.bits, self.lanes, self.cycles, self.keep_p, self.alpha, self.weak
         );
         let _ = writeln!(
             s,
@@ -77,40 +86,65 @@ impl Report {
         );
         let _ = writeln!(
             s,
-            "{:<26} {:>10} {:>16} {:>8} {:>12}  {:<7} note",
-            "test", "statistic", "value", "dof", "p_value", "verdict"
+            "{:<26} {:>10} {:>16} {:>8} {:>12} {:>12}  {:<7} note",
+            "test", "statistic", "value", "dof", "p_value", "p_holm", "verdict"
         );
         for t in &self.tests {
             let verdict = match t.verdict {
                 Verdict::Pass => "pass",
+                Verdict::Weak => "WEAK",
                 Verdict::Fail => "FAIL",
                 Verdict::Skipped => "skipped",
             };
             let dof = t.dof.map(|d| format!("{d}")).unwrap_or_else(|| "-".into());
-            let (stat, p) = match t.p_value {
-                Some(p) => (format!("{:.6}", t.statistic), format!("{p:.6}")),
-                None => ("-".into(), "-".into()),
+            let (stat, p, pa) = match (t.p_value, t.p_adjusted) {
+                (Some(p), Some(a)) => (format!("{:.6}", t.statistic), fmt_p(p), fmt_p(a)),
+                _ => ("-".into(), "-".into(), "-".into()),
             };
             let _ = writeln!(
                 s,
-                "{:<26} {:>10} {:>16} {:>8} {:>12}  {:<7} {}",
-                t.name, t.statistic_name, stat, dof, p, verdict, t.note
+                "{:<26} {:>10} {:>16} {:>8} {:>12} {:>12}  {:<7} {}",
+                t.name, t.statistic_name, stat, dof, p, pa, verdict, t.note
             );
         }
         let _ = writeln!(
             s,
-            "summary: {} ({} of {} tests failed at alpha = {})",
-            if self.all_passed() { "PASS" } else { "FAIL" },
+            "summary: {} ({} of {} tests failed, {} weak, family-wise at alpha = {}; {} below alpha unadjusted)",
+            match self.verdict {
+                Verdict::Fail => "FAIL",
+                Verdict::Weak => "WEAK",
+                _ => "PASS",
+            },
             self.tests_failed,
             self.tests_run,
-            self.alpha
+            self.tests_weak,
+            self.alpha,
+            self.tests_below_alpha_unadjusted
         );
         s
     }
 }
 
+/// p-values to 6 decimals, and small ones in scientific notation (never rounded to 0).
+fn fmt_p(p: f64) -> String {
+    if p == 0.0 {
+        // Below the smallest positive f64: say so rather than print a zero.
+        "<2.3e-308".into()
+    } else if p >= 1e-4 {
+        format!("{p:.6}")
+    } else {
+        format!("{p:.3e}")
+    }
+}
+
+/// The weak threshold when none is given: 5α (with α = 0.01, adjusted p in [0.01, 0.05)).
+pub fn default_weak(alpha: f64) -> f64 {
+    (5.0 * alpha).min(1.0)
+}
+
 /// Run the whole battery on `n_bits` cycle-major bits of `words` from `lanes` lanes
-/// (bit t·L + i = lane i at cycle t), against keep probability `keep_p`, at level `alpha`.
+/// (bit t·L + i = lane i at cycle t), against keep probability `keep_p`, family-wise at
+/// level `alpha` with the default weak threshold.
 pub fn analyze(
     source: &str,
     words: &[u64],
@@ -119,8 +153,28 @@ pub fn analyze(
     keep_p: f64,
     alpha: f64,
 ) -> Result<Report> {
+    analyze_with(source, words, n_bits, lanes, keep_p, alpha, default_weak(alpha))
+}
+
+/// [`analyze`] with an explicit weak threshold `weak` in [α, 1].
+pub fn analyze_with(
+    source: &str,
+    words: &[u64],
+    n_bits: u64,
+    lanes: u32,
+    keep_p: f64,
+    alpha: f64,
+    weak: f64,
+) -> Result<Report> {
     if !(alpha > 0.0 && alpha < 1.0) {
         return Err(Error::out_of_range("alpha", alpha, "(0, 1)"));
+    }
+    if !(weak >= alpha && weak <= 1.0) {
+        return Err(Error::out_of_range(
+            "weak",
+            weak,
+            &format!("[alpha = {alpha}, 1]"),
+        ));
     }
     if !(keep_p > 0.0 && keep_p <= 1.0) {
         return Err(Error::out_of_range("keep", keep_p, "(0, 1]"));
@@ -198,6 +252,70 @@ pub fn analyze(
         tests.push(TestResult::skipped("cross_lane_correlation", "single lane"));
         tests.push(TestResult::skipped("per_lane_bias", "single lane"));
     }
+    // Linear and spectral structure, on the stream and pooled over the lanes. Their nulls
+    // at p ≠ ½ are simulated at 32-bit precision of p, which needs p away from 0 and 1.
+    let structure_p = keep_p > 1.0 / 1048576.0 && keep_p < 1.0 - 1.0 / 1048576.0;
+    if structure_p {
+        tests.push(linear::rank_test(
+            "binary_rank",
+            linear::rank_counts(whole),
+            keep_p,
+            alpha,
+        ));
+        tests.push(linear::lc_test(
+            "linear_complexity",
+            linear::lc_counts(whole, linear::LC_MAX_BITS),
+            keep_p,
+            alpha,
+        ));
+        let (n1, blocks) = spectral::dft_counts(whole, keep_p, spectral::DFT_MAX_BITS);
+        tests.push(spectral::dft_test("spectral_dft", n1, blocks, keep_p, alpha));
+    } else {
+        for name in &STRUCTURE_TESTS[..3] {
+            tests.push(TestResult::skipped(name, "p within 2^-20 of 0 or 1"));
+        }
+    }
+    if structure_p && l > 1 {
+        let mut rank = [0u64; 3];
+        let mut lc = [0u64; 7];
+        let (mut n1, mut blocks) = (0u64, 0u64);
+        // The capped tests read an equal share of their budget from every lane.
+        let lc_share = linear::LC_MAX_BITS / lanes as u64;
+        let dft_share = spectral::DFT_MAX_BITS / lanes as u64;
+        for lane in &split {
+            let b = Bits {
+                words: lane,
+                len: cycles,
+            };
+            for (a, c) in rank.iter_mut().zip(linear::rank_counts(b)) {
+                *a += c;
+            }
+            for (a, c) in lc.iter_mut().zip(linear::lc_counts(b, lc_share)) {
+                *a += c;
+            }
+            let (x, y) = spectral::dft_counts(b, keep_p, dft_share);
+            n1 += x;
+            blocks += y;
+        }
+        tests.push(linear::rank_test("binary_rank_lanes", rank, keep_p, alpha));
+        tests.push(linear::lc_test("linear_complexity_lanes", lc, keep_p, alpha));
+        tests.push(spectral::dft_test(
+            "spectral_dft_lanes",
+            n1,
+            blocks,
+            keep_p,
+            alpha,
+        ));
+    } else {
+        let why = if structure_p {
+            "single lane: the stream is the lane"
+        } else {
+            "p within 2^-20 of 0 or 1"
+        };
+        for name in &STRUCTURE_TESTS[3..] {
+            tests.push(TestResult::skipped(name, why));
+        }
+    }
     if keep_p == 0.5 {
         tests.push(nist::monobit(whole, alpha));
         tests.push(nist::block_frequency(whole, alpha));
@@ -211,8 +329,17 @@ pub fn analyze(
         }
     }
     let (lo, hi) = stats::clopper_pearson(counts.bits, counts.ones, alpha);
-    let tests_run = tests.iter().filter(|t| t.verdict != Verdict::Skipped).count();
+    let ran: Vec<usize> = (0..tests.len())
+        .filter(|&i| tests[i].verdict != Verdict::Skipped)
+        .collect();
+    let raw: Vec<f64> = ran.iter().map(|&i| tests[i].p_value.unwrap_or(0.0)).collect();
+    let tests_below_alpha_unadjusted = raw.iter().filter(|&&p| !(p >= alpha)).count();
+    for (&i, a) in ran.iter().zip(holm(&raw)) {
+        tests[i].judge(a, alpha, weak);
+    }
+    let tests_run = ran.len();
     let tests_failed = tests.iter().filter(|t| t.verdict == Verdict::Fail).count();
+    let tests_weak = tests.iter().filter(|t| t.verdict == Verdict::Weak).count();
     Ok(Report {
         source: source.to_string(),
         bits: n_bits,
@@ -220,6 +347,7 @@ pub fn analyze(
         cycles,
         keep_p,
         alpha,
+        weak,
         keep_rate: if counts.bits == 0 {
             f64::NAN
         } else {
@@ -230,10 +358,14 @@ pub fn analyze(
         tests,
         tests_run,
         tests_failed,
-        verdict: if tests_failed == 0 {
-            Verdict::Pass
-        } else {
+        tests_weak,
+        tests_below_alpha_unadjusted,
+        verdict: if tests_failed > 0 {
             Verdict::Fail
+        } else if tests_weak > 0 {
+            Verdict::Weak
+        } else {
+            Verdict::Pass
         },
     })
 }
@@ -249,6 +381,17 @@ pub const NIST_TESTS: [&str; 9] = [
     "nist_approximate_entropy",
     "nist_cusum_forward",
     "nist_cusum_backward",
+];
+
+/// Names of the linear and spectral tests, in report order: on the stream, then pooled over
+/// the lanes.
+pub const STRUCTURE_TESTS: [&str; 6] = [
+    "binary_rank",
+    "linear_complexity",
+    "spectral_dft",
+    "binary_rank_lanes",
+    "linear_complexity_lanes",
+    "spectral_dft_lanes",
 ];
 
 /// Names of the tests that apply at any p, in report order.

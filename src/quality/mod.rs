@@ -4,21 +4,31 @@
 //! * [`sequence`]: tests that fit a Bernoulli(p) source at any p (exact binomial, blocked χ²,
 //!   pairs, run lengths, autocorrelation);
 //! * [`lanes`]: tests of multi-lane structure (cross-lane correlation, per-lane bias);
+//! * [`linear`]: binary matrix rank and linear complexity (structure over GF(2), LFSRs);
+//! * [`spectral`]: the DFT test (periodic structure);
 //! * [`nist`]: the NIST SP 800-22 tests that assume p = ½;
+//! * [`null`]: simulated null laws at p ≠ ½, seeded and cached;
+//! * [`calibration`]: false-failure rates over many seeds, and detection power;
 //! * [`stats`]: the distributions behind the p-values; [`verdict`]: one test's outcome;
 //!   [`bits`]: the bit-counting kernels the tests share.
 //!
-//! Offers the CLI [`analyze`] and its report. Depends only on the error type: the battery
-//! judges bits, wherever they came from.
+//! Offers the CLI [`analyze`] and its report. Depends on `rng` (the Bernoulli words behind the
+//! simulated nulls) and the error type: the battery judges bits, wherever they came from.
 
 pub mod battery;
 pub mod bits;
+pub mod calibration;
 pub mod lanes;
+pub mod linear;
 pub mod nist;
+pub mod null;
 pub mod sequence;
+pub mod spectral;
 pub mod stats;
 pub mod verdict;
 
-pub use battery::{BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, analyze};
+pub use battery::{
+    BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, STRUCTURE_TESTS, analyze, analyze_with, default_weak,
+};
 pub use bits::{Bits, and_popcount, popcount};
 pub use verdict::{TestResult, Verdict};

@@ -8,7 +8,7 @@
 //! interleaved stream. Every count is gathered word-parallel (popcounts and shifts).
 
 use super::bits::Bits;
-use super::stats::{binom_two_sided, chi2_gof, chi2_sf, clopper_pearson};
+use super::stats::{binom_two_sided, chi2_gof, chi2_gof_pooled, chi2_sf, clopper_pearson};
 use super::verdict::TestResult;
 use serde_json::json;
 
@@ -225,6 +225,12 @@ fn binom_pmf_row(m: usize, p: f64) -> Vec<f64> {
     ln.iter().map(|l| l.exp()).collect()
 }
 
+/// Least expected count of a pooled cell of the blocked χ². With the textbook 5, its ~23
+/// cells at p = 0.8 put 1.6 % of perfect streams below α = 0.01 (1,000 seeds; the bound is
+/// 1.94 %) and three times too many below α/10; pooling to 20 brings both back (the
+/// calibration table in docs/quality.md).
+pub const BLOCKED_MIN_EXPECTED: f64 = 20.0;
+
 /// χ² of the ones per 64-bit block against Binomial(64, p).
 pub(crate) fn blocked_chi2(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
     let name = "blocked_chi2";
@@ -232,7 +238,7 @@ pub(crate) fn blocked_chi2(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
         return TestResult::skipped(name, "p = 1: every block is all ones");
     }
     let probs = binom_pmf_row(BLOCK_BITS, p);
-    match chi2_gof(&c.block_hist, &probs) {
+    match chi2_gof_pooled(&c.block_hist, &probs, BLOCKED_MIN_EXPECTED) {
         Some(g) => TestResult::ran(
             name,
             "chi2",

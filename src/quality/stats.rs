@@ -150,6 +150,13 @@ pub struct Gof {
 /// counts (the usual validity rule); a remainder joins the last cell. `None` when fewer than
 /// two cells remain (too little data for the test).
 pub(crate) fn chi2_gof(observed: &[u64], probs: &[f64]) -> Option<Gof> {
+    chi2_gof_pooled(observed, probs, 5.0)
+}
+
+/// [`chi2_gof`] pooling neighbouring cells until each holds at least `min_expected`
+/// expected counts. Five is the textbook rule; tests with many cells need more for the χ²
+/// law to hold at the small p-values a family-wise verdict reads (docs/quality.md).
+pub(crate) fn chi2_gof_pooled(observed: &[u64], probs: &[f64], min_expected: f64) -> Option<Gof> {
     debug_assert_eq!(observed.len(), probs.len());
     let total: u64 = observed.iter().sum();
     if total == 0 {
@@ -161,7 +168,7 @@ pub(crate) fn chi2_gof(observed: &[u64], probs: &[f64]) -> Option<Gof> {
     for (&ob, &pr) in observed.iter().zip(probs) {
         o += ob as f64;
         e += pr * t;
-        if e >= 5.0 {
+        if e >= min_expected {
             groups.push((o, e));
             o = 0.0;
             e = 0.0;

@@ -1,4 +1,23 @@
-//! The outcome of one statistical test: its statistic, p-value and verdict at α.
+//! The outcome of one statistical test: its statistic, p-value and verdict at α, and Holm's
+//! step-down adjustment that makes the battery's verdict family-wise.
+
+/// Holm's adjusted p-values of `p` (same order): sorted ascending, the i-th smallest (from 0)
+/// becomes max over j ≤ i of min(1, (m − j)·p₍ⱼ₎). Rejecting where the adjusted value is below
+/// α controls the family-wise error at α under any dependence between the tests. A NaN
+/// p-value counts as 0 (a failed computation must not pass).
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let clean: Vec<f64> = p.iter().map(|&v| if v.is_nan() { 0.0 } else { v }).collect();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| clean[a].total_cmp(&clean[b]));
+    let mut out = vec![0.0; m];
+    let mut run = 0.0f64;
+    for (rank, &i) in order.iter().enumerate() {
+        run = run.max(((m - rank) as f64 * clean[i]).min(1.0));
+        out[i] = run;
+    }
+    out
+}
 
 use serde::Serialize;
 
@@ -7,6 +26,9 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     Pass,
+    /// Between pass and fail: the family-wise adjusted p-value is below the weak threshold
+    /// but not below α (dieharder's WEAK). Not a failure; worth more bits.
+    Weak,
     Fail,
     /// Not applicable to this input (too short, p = 1, single lane, p ≠ ½ for NIST …).
     Skipped,
@@ -24,6 +46,9 @@ pub struct TestResult {
     pub dof: Option<f64>,
     /// p-value under the null hypothesis (`None` when skipped).
     pub p_value: Option<f64>,
+    /// The p-value after Holm's step-down adjustment over every test that ran (the verdict
+    /// is judged on it; `None` when skipped).
+    pub p_adjusted: Option<f64>,
     pub verdict: Verdict,
     /// One line for humans: what was measured, or why the test was skipped.
     pub note: String,
@@ -32,7 +57,8 @@ pub struct TestResult {
 }
 
 impl TestResult {
-    /// A test that ran: it passes when p ≥ α (a NaN p-value fails).
+    /// A test that ran: it passes when p ≥ α (a NaN p-value fails); the battery then judges
+    /// it again on its family-wise adjusted p-value.
     #[allow(clippy::too_many_arguments)]
     pub fn ran(
         name: &'static str,
@@ -50,6 +76,7 @@ impl TestResult {
             statistic,
             dof,
             p_value: Some(p_value),
+            p_adjusted: None,
             verdict: if p_value >= alpha {
                 Verdict::Pass
             } else {
@@ -68,14 +95,44 @@ impl TestResult {
             statistic: f64::NAN,
             dof: None,
             p_value: None,
+            p_adjusted: None,
             verdict: Verdict::Skipped,
             note: reason.to_string(),
             detail: serde_json::Value::Null,
         }
     }
 
+    /// Judge the test on its Holm-adjusted p-value: fail below `alpha`, weak below `weak`.
+    pub fn judge(&mut self, p_adjusted: f64, alpha: f64, weak: f64) {
+        self.p_adjusted = Some(p_adjusted);
+        self.verdict = if !(p_adjusted >= alpha) {
+            Verdict::Fail
+        } else if p_adjusted < weak {
+            Verdict::Weak
+        } else {
+            Verdict::Pass
+        };
+    }
+
     /// True unless the test ran and failed.
     pub fn passed(&self) -> bool {
         self.verdict != Verdict::Fail
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn holm_matches_a_hand_computation() {
+        // m = 4: sorted 0.01, 0.02, 0.03, 0.5 → 0.04, max(0.04, 0.06), max(.., 0.06), 0.5.
+        let a = holm(&[0.03, 0.5, 0.01, 0.02]);
+        let want = [0.06, 0.5, 0.04, 0.06];
+        for (x, y) in a.iter().zip(want) {
+            assert!((x - y).abs() < 1e-12, "{a:?}");
+        }
+        assert_eq!(holm(&[f64::NAN, 0.9]), vec![0.0, 0.9]);
+        assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
     }
 }

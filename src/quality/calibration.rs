@@ -1,0 +1,225 @@
+//! Calibration of the battery: its false-failure rates over many streams of a perfect source,
+//! test by test and family-wise, against the bound each must stay within (α plus three
+//! binomial standard deviations), and its detection power against a flawed source: the
+//! bits it needs before it says FAIL.
+
+use super::battery::Report;
+use super::verdict::Verdict;
+use serde::Serialize;
+
+/// One test's false-failure rate over the calibration runs.
+#[derive(Debug, Clone, Serialize)]
+pub struct TestRate {
+    pub name: &'static str,
+    /// Streams on which the test ran.
+    pub runs: u64,
+    /// Streams on which its own p-value was below α.
+    pub below_alpha: u64,
+    pub rate: f64,
+    /// Streams with the p-value below α/10 (the deep tail that Holm's first steps use).
+    pub below_alpha_tenth: u64,
+    /// α + 3·√(α(1 − α)/runs).
+    pub bound: f64,
+    pub within_bound: bool,
+}
+
+/// The table of a calibration.
+#[derive(Debug, Clone, Serialize)]
+pub struct CalibrationTable {
+    pub source: String,
+    pub keep_p: f64,
+    pub lanes: u32,
+    pub bits_per_stream: u64,
+    pub streams: u64,
+    pub first_seed: u64,
+    pub alpha: f64,
+    pub weak: f64,
+    pub tests: Vec<TestRate>,
+    /// Streams the battery failed (family-wise, Holm) and called weak.
+    pub battery_fail: u64,
+    pub battery_weak: u64,
+    pub battery_fail_rate: f64,
+    pub battery_weak_rate: f64,
+    /// The family-wise bound: α + 3 binomial standard deviations.
+    pub battery_bound: f64,
+    pub battery_within_bound: bool,
+    /// Streams with at least one test below α unadjusted (what a per-test verdict would say).
+    pub any_unadjusted: u64,
+    pub any_unadjusted_rate: f64,
+}
+
+/// α + 3 standard deviations of a binomial rate over `n` trials.
+pub fn rate_bound(alpha: f64, n: u64) -> f64 {
+    alpha + 3.0 * (alpha * (1.0 - alpha) / n.max(1) as f64).sqrt()
+}
+
+/// Tabulate `reports` (one per stream, all of the same source settings).
+pub fn tabulate(source: &str, first_seed: u64, reports: &[Report]) -> CalibrationTable {
+    let first = &reports[0];
+    let alpha = first.alpha;
+    let mut tests: Vec<TestRate> = first
+        .tests
+        .iter()
+        .map(|t| TestRate {
+            name: t.name,
+            runs: 0,
+            below_alpha: 0,
+            rate: 0.0,
+            below_alpha_tenth: 0,
+            bound: 0.0,
+            within_bound: true,
+        })
+        .collect();
+    let (mut fail, mut weak, mut any) = (0u64, 0u64, 0u64);
+    for r in reports {
+        for (acc, t) in tests.iter_mut().zip(&r.tests) {
+            if let Some(p) = t.p_value {
+                acc.runs += 1;
+                acc.below_alpha += u64::from(!(p >= alpha));
+                acc.below_alpha_tenth += u64::from(!(p >= alpha / 10.0));
+            }
+        }
+        fail += u64::from(r.verdict == Verdict::Fail);
+        weak += u64::from(r.verdict == Verdict::Weak);
+        any += u64::from(r.tests_below_alpha_unadjusted > 0);
+    }
+    for t in &mut tests {
+        t.rate = t.below_alpha as f64 / t.runs.max(1) as f64;
+        t.bound = rate_bound(alpha, t.runs);
+        t.within_bound = t.rate <= t.bound;
+    }
+    tests.retain(|t| t.runs > 0);
+    let n = reports.len() as u64;
+    let bound = rate_bound(alpha, n);
+    CalibrationTable {
+        source: source.to_string(),
+        keep_p: first.keep_p,
+        lanes: first.lanes,
+        bits_per_stream: first.bits,
+        streams: n,
+        first_seed,
+        alpha,
+        weak: first.weak,
+        tests,
+        battery_fail: fail,
+        battery_weak: weak,
+        battery_fail_rate: fail as f64 / n as f64,
+        battery_weak_rate: weak as f64 / n as f64,
+        battery_bound: bound,
+        battery_within_bound: (fail as f64 / n as f64) <= bound,
+        any_unadjusted: any,
+        any_unadjusted_rate: any as f64 / n as f64,
+    }
+}
+
+impl CalibrationTable {
+    /// The human table.
+    pub fn render_text(&self) -> String {
+        let mut s = format!(
+            "calibration: {} at keep p {}, {} lanes, {} streams of {} bits (seeds {}…{}), alpha {}, weak below {}\n",
+            self.source,
+            self.keep_p,
+            self.lanes,
+            self.streams,
+            self.bits_per_stream,
+            self.first_seed,
+            self.first_seed + self.streams - 1,
+            self.alpha,
+            self.weak
+        );
+        s += &format!(
+            "{:<26} {:>6} {:>8} {:>9} {:>9}  ok  {:>10}\n",
+            "test", "runs", "p<alpha", "rate", "bound", "p<alpha/10"
+        );
+        for t in &self.tests {
+            s += &format!(
+                "{:<26} {:>6} {:>8} {:>9.4} {:>9.4}  {:<3} {:>10}\n",
+                t.name,
+                t.runs,
+                t.below_alpha,
+                t.rate,
+                t.bound,
+                if t.within_bound { "yes" } else { "NO" },
+                t.below_alpha_tenth
+            );
+        }
+        s += &format!(
+            "battery FAIL (Holm): {} of {} = {:.4} (bound {:.4}: {}); WEAK {} = {:.4}; any test below alpha unadjusted: {} = {:.4}\n",
+            self.battery_fail,
+            self.streams,
+            self.battery_fail_rate,
+            self.battery_bound,
+            if self.battery_within_bound {
+                "within"
+            } else {
+                "EXCEEDED"
+            },
+            self.battery_weak,
+            self.battery_weak_rate,
+            self.any_unadjusted,
+            self.any_unadjusted_rate
+        );
+        s
+    }
+}
+
+/// The outcome of a detection search: at doubling bit counts, the battery on `seeds` streams
+/// of the source, until the share of streams it fails reaches the power asked for.
+#[derive(Debug, Clone, Serialize)]
+pub struct Detection {
+    pub source: String,
+    pub keep_p: f64,
+    pub first_seed: u64,
+    pub seeds: u64,
+    pub alpha: f64,
+    /// Share of streams that must fail for detection.
+    pub power: f64,
+    pub steps: Vec<DetectionStep>,
+    /// The first size at which that share failed, if any.
+    pub detected_at_bits: Option<u64>,
+}
+
+/// The battery on every stream at one size.
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectionStep {
+    pub bits: u64,
+    /// Streams the battery failed (family-wise), of `seeds`.
+    pub failed_streams: u64,
+    pub share: f64,
+    /// Tests that failed, with the number of streams each failed on, most first.
+    pub failing_tests: Vec<(&'static str, u64)>,
+}
+
+impl DetectionStep {
+    /// Summarise the reports of one size.
+    pub fn of(bits: u64, reports: &[Report]) -> DetectionStep {
+        let mut counts: Vec<(&'static str, u64)> = Vec::new();
+        for r in reports {
+            for t in r.tests.iter().filter(|t| t.verdict == Verdict::Fail) {
+                match counts.iter_mut().find(|(n, _)| *n == t.name) {
+                    Some((_, c)) => *c += 1,
+                    None => counts.push((t.name, 1)),
+                }
+            }
+        }
+        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+        let failed = reports.iter().filter(|r| r.verdict == Verdict::Fail).count() as u64;
+        DetectionStep {
+            bits,
+            failed_streams: failed,
+            share: failed as f64 / reports.len().max(1) as f64,
+            failing_tests: counts,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bound_is_alpha_plus_three_sigma() {
+        // α = 0.01, n = 1000: 0.01 + 3·√(0.0099/1000) = 0.019439.
+        assert!((rate_bound(0.01, 1000) - 0.019439).abs() < 1e-6);
+    }
+}
