@@ -84,27 +84,38 @@ pub fn rank_null(p: f64) -> Vec<f64> {
         vec![p32, p31, 1.0 - p32 - p31]
     } else {
         null::simulated(NullKind::Rank, p, |src| {
-            let mut counts = [0u64; 3];
-            let mut buf = vec![0u64; 16 * 1024];
-            let mut left = null::SIM_MATRICES;
-            while left > 0 {
-                let k = left.min(1024);
-                src.fill(&mut buf[..16 * k]);
-                let c = rank_counts(Bits {
-                    words: &buf[..16 * k],
-                    len: RANK_MATRIX_BITS * k as u64,
-                });
-                for (a, b) in counts.iter_mut().zip(c) {
-                    *a += b;
-                }
-                left -= k;
-            }
-            counts
-                .iter()
-                .map(|&c| c as f64 / null::SIM_MATRICES as f64)
-                .collect()
+            simulate_classes(src, null::SIM_MATRICES, RANK_MATRIX_BITS as usize, |b| {
+                rank_counts(b)
+            })
         })
     }
+}
+
+/// Class probabilities of a statistic over `items` simulated items (matrices, blocks) of
+/// `item_bits` bits each from `src`, drawn 1000 at a time and classified by `count`.
+fn simulate_classes<const K: usize>(
+    src: &mut crate::rng::bernoulli::BernoulliWords,
+    items: usize,
+    item_bits: usize,
+    count: impl Fn(Bits<'_>) -> [u64; K],
+) -> Vec<f64> {
+    let w = item_bits / 64;
+    let mut counts = [0u64; K];
+    let mut buf = vec![0u64; w * 1000];
+    let mut left = items;
+    while left > 0 {
+        let k = left.min(1000);
+        src.fill(&mut buf[..w * k]);
+        let c = count(Bits {
+            words: &buf[..w * k],
+            len: (k * item_bits) as u64,
+        });
+        for (a, b) in counts.iter_mut().zip(c) {
+            *a += b;
+        }
+        left -= k;
+    }
+    counts.iter().map(|&c| c as f64 / items as f64).collect()
 }
 
 /// The binary matrix rank test on pooled counts (`name` tells the stream from the lanes).
@@ -245,26 +256,9 @@ pub fn lc_null(p: f64) -> Vec<f64> {
         LC_PI.to_vec()
     } else {
         null::simulated(NullKind::LinearComplexity, p, |src| {
-            let w = LC_BLOCK_BITS / 64;
-            let mut counts = [0u64; 7];
-            let mut buf = vec![0u64; w * 1000];
-            let mut left = null::SIM_LC_BLOCKS;
-            while left > 0 {
-                let k = left.min(1000);
-                src.fill(&mut buf[..w * k]);
-                let bits = Bits {
-                    words: &buf[..w * k],
-                    len: (k * LC_BLOCK_BITS) as u64,
-                };
-                for (a, b) in counts.iter_mut().zip(lc_counts(bits, u64::MAX)) {
-                    *a += b;
-                }
-                left -= k;
-            }
-            counts
-                .iter()
-                .map(|&c| c as f64 / null::SIM_LC_BLOCKS as f64)
-                .collect()
+            simulate_classes(src, null::SIM_LC_BLOCKS, LC_BLOCK_BITS, |b| {
+                lc_counts(b, u64::MAX)
+            })
         })
     }
 }
