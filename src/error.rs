@@ -20,6 +20,10 @@ pub enum ErrorKind {
     Internal,
     /// A statistical battery ran and at least one test failed (exit code 3).
     TestFailed,
+    /// The architecture cannot make a probability the workload asks of it (a PCMOS switch
+    /// at p = ½ or beyond its supply). Bad input (exit code 2), but a report over several
+    /// architectures records it as a finding and goes on.
+    Unservable,
 }
 
 /// An error with a human-readable message carrying its full context.
@@ -34,6 +38,14 @@ impl Error {
     pub fn bad_input(message: impl Into<String>) -> Self {
         Error {
             kind: ErrorKind::BadInput,
+            message: message.into(),
+        }
+    }
+
+    /// An architecture that cannot serve a probability.
+    pub fn unservable(message: impl Into<String>) -> Self {
+        Error {
+            kind: ErrorKind::Unservable,
             message: message.into(),
         }
     }
@@ -69,7 +81,7 @@ impl Error {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> i32 {
         match self.kind {
-            ErrorKind::BadInput => 2,
+            ErrorKind::BadInput | ErrorKind::Unservable => 2,
             ErrorKind::Internal => 1,
             ErrorKind::TestFailed => 3,
         }

@@ -3,7 +3,7 @@
 
 use crate::chip::ledger::Entry;
 use crate::epp::{self, EppResult, SweepPoint, Workload};
-use crate::error::{Error, Result};
+use crate::error::{Error, ErrorKind, Result};
 use crate::hw::{GenKind, HwModel};
 use crate::report::{self, csv_line, csv_num, eng};
 use clap::Args as ClapArgs;
@@ -1023,7 +1023,7 @@ fn run_bayesnet(a: &Args, archs: &[Arch]) -> Result<()> {
                 Ok(r) => results.push(r),
                 // An architecture that cannot make one of the network's probabilities is a
                 // finding of the report, not a failure of the others.
-                Err(e) if e.exit_code() == 2 && e.message.contains("CPT probability") => {
+                Err(e) if e.kind == ErrorKind::Unservable => {
                     eprintln!("note: {}: {}", arch.origin, e.message);
                     cannot.push(json!({ "architecture": arch.model.name, "reason": e.message }));
                     continue 'arch;

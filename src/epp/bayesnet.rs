@@ -293,14 +293,24 @@ impl Supplies {
                 GenKind::Lfsr => (Soc::new(&one_lane, Some(p), s)?, false),
                 GenKind::Pcmos => {
                     if p == 0.5 {
-                        return Err(Error::bad_input(format!(
+                        return Err(Error::unservable(format!(
                             "CPT probability 0.5: a PCMOS switch cannot make p = 1/2 (Φ(Vdd/2σ) = 1/2 needs Vdd = 0); valid on `{}`: p in (0, 1) other than 1/2, with Vdd(max(p, 1 − p)) ≤ vdd_max_v",
                             model.name
                         )));
                     }
                     let q = p.max(1.0 - p);
-                    let soc = Soc::new(&one_lane, Some(q), s)
-                        .map_err(|e| e.context(format!("CPT probability {p} (a switch at q = {q})")))?;
+                    // The model is valid, so a refusal here is about q: beyond the supply.
+                    let soc = Soc::new(&one_lane, Some(q), s).map_err(|e| {
+                        let kind = if e.exit_code() == 2 {
+                            Error::unservable
+                        } else {
+                            Error::internal
+                        };
+                        kind(format!(
+                            "CPT probability {p} (a switch at q = {q}): {}",
+                            e.message
+                        ))
+                    })?;
                     (soc, p < 0.5)
                 }
             };
