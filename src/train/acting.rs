@@ -351,7 +351,8 @@ mod tests {
             outs.push(o);
         }
         // Same masks (same seed), so the outputs differ only by the fixed-point error; the
-        // default host's 16-bit words with 10 fraction bits make that a few LSB (1/1024).
+        // default host's 16-bit words in `auto` formats, calibrated on these observations,
+        // make that a few LSB of its formats (about 1e-3).
         let err = outs[0]
             .iter()
             .zip(&outs[1])
