@@ -67,6 +67,9 @@ pub struct HostDerived {
     pub eq5_energy_ratio: Option<f64>,
     /// T_flux,β / T_cycle,host: the time factor of eq. 5 (dimensionless; = cycles per bit).
     pub eq5_time_ratio: f64,
+    /// The MLP's number format, in words (`host.fixed_point`): widths and how the fraction
+    /// bits are chosen.
+    pub number_format: String,
 }
 
 /// Coprocessor values common to LFSR and PCMOS generators.
@@ -251,6 +254,17 @@ pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
             h.software_rng.cycles_per_bit * h.software_rng.energy_per_cycle_j / h.energy_per_cycle_j
         }),
         eq5_time_ratio: h.software_rng.cycles_per_bit,
+        number_format: {
+            let f = &h.fixed_point;
+            let how = match f.mode {
+                crate::hw::FormatMode::Fixed => format!("fixed: {} fraction bits everywhere", f.frac_bits),
+                crate::hw::FormatMode::Auto => format!(
+                    "auto: fraction bits per layer from the weights and {} calibration observations, {} bit(s) of headroom",
+                    f.calibration_samples, f.headroom_bits
+                ),
+            };
+            format!("{}-bit words, {}-bit accumulator; {how}", f.word_bits, f.acc_bits)
+        },
     };
     let mut out = Resolved {
         name: model.name.clone(),
@@ -536,6 +550,7 @@ pub fn render_text(r: &Resolved) -> String {
             num(h.eq5_time_ratio)
         ),
     );
+    row("number format", h.number_format.clone());
     section(&mut out, "host", &mut rows);
 
     if let (Some(g), Some(b)) = (&r.generator, &r.bus) {
