@@ -670,27 +670,8 @@ pub fn calibrate(
     // Fail on a bad source before starting threads.
     let name = open_source(a)?.header.arch_name;
     let first = a.seed;
-    let slots: Vec<std::sync::Mutex<Option<Result<quality::Report>>>> =
-        (0..streams).map(|_| std::sync::Mutex::new(None)).collect();
-    let next = std::sync::atomic::AtomicU64::new(0);
-    std::thread::scope(|sc| {
-        for _ in 0..jobs {
-            sc.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    if i >= streams {
-                        break;
-                    }
-                    let r = battery_at(a, first + i, bits, alpha);
-                    *slots[i as usize].lock().expect("slot") = Some(r);
-                }
-            });
-        }
-    });
-    let mut reports = Vec::with_capacity(streams as usize);
-    for s in slots {
-        reports.push(s.into_inner().expect("slot").expect("every stream ran")?);
-    }
+    let reports =
+        quality::calibration::run_streams(first, streams, jobs, |seed| battery_at(a, seed, bits, alpha))?;
     let table = quality::calibration::tabulate(&name, first, &reports);
     if let Some(p) = pvalues {
         let mut csv = String::from("seed,test,p_value,p_holm\n");

@@ -5,7 +5,10 @@
 
 use super::battery::Report;
 use super::verdict::Verdict;
+use crate::error::{Error, Result};
 use serde::Serialize;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// One test's false-failure rate over the calibration runs.
 #[derive(Debug, Clone, Serialize)]
@@ -46,6 +49,41 @@ pub struct CalibrationTable {
     /// Streams with at least one test below α unadjusted (what a per-test verdict would say).
     pub any_unadjusted: u64,
     pub any_unadjusted_rate: f64,
+}
+
+/// The battery on streams `first` … `first + streams − 1`, `jobs` at a time; `report(seed)`
+/// makes one stream and analyses it. The reports come back in seed order, so the table does
+/// not depend on `jobs`; the first error (in seed order) is returned.
+pub fn run_streams(
+    first: u64,
+    streams: u64,
+    jobs: usize,
+    report: impl Fn(u64) -> Result<Report> + Sync,
+) -> Result<Vec<Report>> {
+    let slots: Vec<Mutex<Option<Result<Report>>>> = (0..streams).map(|_| Mutex::new(None)).collect();
+    let next = AtomicU64::new(0);
+    std::thread::scope(|sc| {
+        for _ in 0..jobs.max(1) {
+            sc.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= streams {
+                        break;
+                    }
+                    let r = report(first + i);
+                    *slots[i as usize].lock().expect("slot") = Some(r);
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|s| {
+            s.into_inner()
+                .expect("slot")
+                .unwrap_or_else(|| Err(Error::internal("a calibration stream did not run")))
+        })
+        .collect()
 }
 
 /// α + 3 standard deviations of a binomial rate over `n` trials.
@@ -216,6 +254,24 @@ impl DetectionStep {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_does_not_depend_on_the_number_of_threads() {
+        // 12 streams of 2^14 bits of Bernoulli(0.8), seeds 1..=12, with 1 and with 3 threads.
+        let make = |seed: u64| {
+            let mut src = crate::rng::bernoulli::BernoulliWords::new(0.8, 16, seed)?;
+            let mut w = vec![0u64; 256];
+            src.fill(&mut w);
+            crate::quality::analyze("t", &w, 1 << 14, 1, src.quantized_p(), 0.01)
+        };
+        let one = tabulate("t", 1, &run_streams(1, 12, 1, make).unwrap());
+        let three = tabulate("t", 1, &run_streams(1, 12, 3, make).unwrap());
+        assert_eq!(
+            serde_json::to_string(&one).unwrap(),
+            serde_json::to_string(&three).unwrap()
+        );
+        assert_eq!(one.streams, 12);
+    }
 
     #[test]
     fn the_bound_is_alpha_plus_three_sigma() {
