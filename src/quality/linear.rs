@@ -130,12 +130,8 @@ pub fn rank_test(name: &'static str, counts: [u64; 3], p: f64, alpha: f64) -> Te
         );
     }
     match chi2_gof(&counts, &probs) {
-        Some(g) if g.cells == 3 => TestResult::ran(
+        Some(g) if g.cells == 3 => g.result(
             name,
-            "chi2",
-            g.chi2,
-            Some(g.dof),
-            g.p_value,
             alpha,
             format!(
                 "{n} matrices: rank 32/31/≤30 = {}/{}/{} (expected {:.1}/{:.1}/{:.1})",
@@ -271,12 +267,8 @@ pub fn lc_test(name: &'static str, counts: [u64; 7], p: f64, alpha: f64) -> Test
     }
     let probs = lc_null(p);
     match chi2_gof_pooled(&counts, &probs, LC_MIN_EXPECTED) {
-        Some(g) => TestResult::ran(
+        Some(g) => g.result(
             name,
-            "chi2",
-            g.chi2,
-            Some(g.dof),
-            g.p_value,
             alpha,
             format!(
                 "{n} blocks of {LC_BLOCK_BITS} bits, classes {counts:?}, {} pooled cells",

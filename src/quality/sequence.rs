@@ -239,12 +239,8 @@ pub(crate) fn blocked_chi2(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
     }
     let probs = binom_pmf_row(BLOCK_BITS, p);
     match chi2_gof_pooled(&c.block_hist, &probs, BLOCKED_MIN_EXPECTED) {
-        Some(g) => TestResult::ran(
+        Some(g) => g.result(
             name,
-            "chi2",
-            g.chi2,
-            Some(g.dof),
-            g.p_value,
             alpha,
             format!(
                 "{} blocks of {BLOCK_BITS} bits, {} pooled cells",
@@ -269,12 +265,8 @@ pub fn pairs(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
     let q = 1.0 - p;
     let probs = [q * q, p * q, q * p, p * p];
     match chi2_gof(&c.pairs, &probs) {
-        Some(g) => TestResult::ran(
+        Some(g) => g.result(
             name,
-            "chi2",
-            g.chi2,
-            Some(g.dof),
-            g.p_value,
             alpha,
             format!(
                 "pairs 00/10/01/11 = {}/{}/{}/{}",
@@ -308,12 +300,8 @@ pub(crate) fn run_lengths(c: &SeqCounts, p: f64, value: bool, alpha: f64) -> Tes
         .sum::<f64>()
         / runs.max(1) as f64;
     match chi2_gof(&hist[1..], &probs) {
-        Some(g) => TestResult::ran(
+        Some(g) => g.result(
             name,
-            "chi2",
-            g.chi2,
-            Some(g.dof),
-            g.p_value,
             alpha,
             format!(
                 "{runs} runs, mean length {mean_len:.4} (geometric: {:.4}), {} pooled cells",
