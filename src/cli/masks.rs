@@ -134,7 +134,7 @@ pub enum MasksCmd {
         /// Bits per stream, range [1, 2^31].
         #[arg(long, value_name = "N", default_value_t = 1_000_000)]
         bits: u64,
-        /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^6].
+        /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^5] (every report is kept until the table is made).
         #[arg(long, value_name = "N", default_value_t = 1000)]
         streams: u64,
         #[arg(long, value_name = "A", default_value_t = 0.01)]
@@ -661,8 +661,8 @@ pub fn calibrate(
     if !(alpha > 0.0 && alpha <= 0.5) {
         return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
     }
-    if !(1..=1_000_000).contains(&streams) {
-        return Err(Error::out_of_range("--streams", streams, "[1, 1000000]"));
+    if !(1..=100_000).contains(&streams) {
+        return Err(Error::out_of_range("--streams", streams, "[1, 100000]"));
     }
     if !(1..=256).contains(&jobs) {
         return Err(Error::out_of_range("--jobs", jobs, "[1, 256]"));
