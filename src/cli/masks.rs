@@ -348,15 +348,6 @@ fn check_bits(bits: u64, lanes: u32, max: u64, what: &str) -> Result<()> {
     Ok(())
 }
 
-/// Draw `bits` bits from a source into words (whole words; bits past `bits` zero).
-fn draw(src: &mut dyn MaskSource, bits: u64) -> Result<Vec<u64>> {
-    let nw = bits.div_ceil(64) as usize;
-    let mut words = vec![0u64; nw];
-    let v = bitvec::slice::BitSlice::<u64, bitvec::order::Lsb0>::from_slice_mut(&mut words);
-    src.fill(&mut v[..bits as usize])?;
-    Ok(words)
-}
-
 /// `psoc masks record`.
 pub fn record(a: &SourceArgs, bits: u64, output: &Path) -> Result<()> {
     let mut s = open_source(a)?;
@@ -611,7 +602,7 @@ pub fn analyze(
             let mut s = open_source(a)?;
             let n = bits.unwrap_or(DEFAULT_ANALYZE_BITS);
             check_bits(n, s.lanes, quality::MAX_BITS, "analyze")?;
-            let words = draw(s.source.as_mut(), n)?;
+            let words = quality::bits::draw(s.source.as_mut(), n)?;
             let src = format!("{} (seed {})", s.header.arch_name, a.seed);
             quality::analyze_with(&src, &words, n, s.lanes, s.source.keep_p(), alpha, weak)?
         }
@@ -642,7 +633,7 @@ fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<qualit
     a.seed = seed;
     let mut s = open_source(&a)?;
     check_bits(bits, s.lanes, quality::MAX_BITS, "battery")?;
-    let words = draw(s.source.as_mut(), bits)?;
+    let words = quality::bits::draw(s.source.as_mut(), bits)?;
     let src = format!("{} (seed {seed})", s.header.arch_name);
     quality::analyze(&src, &words, bits, s.lanes, s.source.keep_p(), alpha)
 }

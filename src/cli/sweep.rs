@@ -91,7 +91,36 @@ pub enum Cmd {
         /// DIR2/AXIS=VALUE/.
         #[arg(long, value_name = "AXIS")]
         by: Option<String>,
+        /// Add a study beside the report: `pareto` (the reward–energy front, with Γ of acting
+        /// from the actor workload) or `tolerance` (battery and learning verdict per
+        /// non-ideality level). Repeatable.
+        #[arg(long, value_enum)]
+        study: Vec<Study>,
+        /// Actor-workload forward passes behind each point's Γ (pareto). Default 100000.
+        #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_FORWARDS)]
+        forwards: u64,
+        /// Bits the battery draws per setting (tolerance). Default 2^20.
+        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_BITS)]
+        battery_bits: u64,
+        /// The battery's family-wise α (tolerance). Default 0.01.
+        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_ALPHA)]
+        battery_alpha: f64,
+        /// Streams the battery tests per setting (tolerance), seeds study-seed, study-seed + 1, …
+        /// Default 5.
+        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_STREAMS)]
+        battery_streams: usize,
+        /// Seed of the studies' own draws: the actor workload and the battery's first stream.
+        /// Default 1.
+        #[arg(long, default_value_t = 1)]
+        study_seed: u64,
     },
+}
+
+/// A study `sweep report` can add.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Study {
+    Pareto,
+    Tolerance,
 }
 
 fn indices(s: &str) -> Result<Vec<usize>> {
@@ -254,6 +283,12 @@ pub fn run(a: &Args) -> Result<()> {
             column,
             last,
             by,
+            study,
+            forwards,
+            battery_bits,
+            battery_alpha,
+            battery_streams,
+            study_seed,
         } => {
             let here =
                 std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
@@ -324,10 +359,32 @@ pub fn run(a: &Args) -> Result<()> {
                     println!("## {name}\n");
                 }
                 print!("{}", r.markdown());
-                println!(
-                    "\nwritten to {} (report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg)\n",
-                    dest.display()
-                );
+                let mut files =
+                    "report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg".to_string();
+                if study.contains(&Study::Pareto) {
+                    let f = crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed)?;
+                    f.write(&dest, &title)?;
+                    print!("\n{}", f.markdown());
+                    files += ", pareto.md, pareto.csv, pareto.json, pareto.svg";
+                }
+                if study.contains(&Study::Tolerance) {
+                    if !(1..=100).contains(battery_streams) {
+                        return Err(Error::out_of_range(
+                            "--battery-streams",
+                            battery_streams,
+                            "[1, 100]",
+                        ));
+                    }
+                    let seeds: Vec<u64> = (0..*battery_streams as u64)
+                        .map(|k| study_seed.wrapping_add(k))
+                        .collect();
+                    let t =
+                        crate::sweep::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
+                    t.write(&dest, &title)?;
+                    print!("\n{}", t.markdown());
+                    files += ", tolerance.md, tolerance.csv, tolerance.json";
+                }
+                println!("\nwritten to {} ({files})\n", dest.display());
             }
             Ok(())
         }

@@ -57,6 +57,16 @@ pub fn and_popcount(a: &[u64], b: &[u64]) -> u64 {
     })
 }
 
+/// Draw `bits` bits of `src` into words, the layout the battery takes (bit i of the stream is
+/// bit i % 64 of word i / 64; bits past `bits` are zero). The caller bounds `bits` (the
+/// battery's [`MAX_BITS`](super::battery::MAX_BITS)).
+pub fn draw(src: &mut dyn crate::mask::MaskSource, bits: u64) -> crate::error::Result<Vec<u64>> {
+    let mut words = vec![0u64; bits.div_ceil(64) as usize];
+    let v = bitvec::slice::BitSlice::<u64, bitvec::order::Lsb0>::from_slice_mut(&mut words);
+    src.fill(&mut v[..bits as usize])?;
+    Ok(words)
+}
+
 /// A read-only bit sequence: `len` bits, LSB first in `words`; bits past `len` are zero.
 #[derive(Debug, Clone, Copy)]
 pub struct Bits<'a> {

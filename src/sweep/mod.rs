@@ -7,15 +7,22 @@
 //! * [`exec`]: running the unfinished runs and reading each run's state;
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
-//! * [`stats`]: Student-t intervals, Welch's test, Holm's correction, detectable differences.
+//! * [`stats`]: Student-t intervals, Welch's test, Holm's correction, detectable differences;
+//! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
+//! * [`pareto`]: the reward–energy front of a report's settings (issue 14, study 1);
+//! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level (studies 2, 4).
 //!
 //! Offers the CLI `psoc sweep plan|run|status|slurm|report`, and the report code behind
-//! `psoc train --compare`. Depends on `train` for the runs themselves.
+//! `psoc train --compare`. Depends on `train` for the runs themselves, on `epp` for the actor
+//! workload's Γ and on `quality` for the battery.
 
 pub mod exec;
 pub mod grid;
 pub mod lock;
+pub mod pareto;
 pub mod plan;
+pub mod recorded;
 pub mod report;
 pub mod slurm;
 pub mod stats;
+pub mod tolerance;
