@@ -376,23 +376,30 @@ impl Front {
                     y1 = y1.max(f.mean + h);
                 }
                 let pad = ((y1 - y0) * 0.06).max(1e-9);
+                // The x axis is log10 of the energy, drawn linear and labelled in joules:
+                // plotters' log axis labels nothing when the points share a decade.
+                let (lx0, lx1) = (x0.log10(), x1.log10());
+                let mid = 0.5 * (lx0 + lx1);
+                let half = (0.5 * (lx1 - lx0) + 0.15).max(0.5);
+                let (x0, x1) = (mid - half, mid + half);
                 let mut chart = ChartBuilder::on(area)
                     .margin(15)
                     .x_label_area_size(45)
                     .y_label_area_size(70)
-                    .build_cartesian_2d((x0 / 1.6..x1 * 1.6).log_scale(), (y0 - pad)..(y1 + pad))
+                    .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
                     .map_err(|e| err(e.to_string()))?;
                 chart
                     .configure_mesh()
                     .x_desc(xdesc)
                     .y_desc(format!("final {} (mean, 95% CI)", self.column))
-                    .x_label_formatter(&|x| crate::report::eng(*x, "J"))
+                    .x_label_formatter(&|x| eng_sig(10f64.powf(*x), "J", 3))
+                    .x_labels(6)
                     .draw()
                     .map_err(|e| err(e.to_string()))?;
                 let mut front: Vec<(f64, f64)> = pts
                     .iter()
                     .filter(|t| t.2)
-                    .map(|(p, x, _)| (*x, p.final_return.mean))
+                    .map(|(p, x, _)| (x.log10(), p.final_return.mean))
                     .collect();
                 front.sort_by(|a, b| a.0.total_cmp(&b.0));
                 chart
@@ -415,13 +422,20 @@ impl Front {
                             } else {
                                 0.0
                             };
-                            ErrorBar::new_vertical(*x, f.mean - h, f.mean, f.mean + h, col.stroke_width(1), 6)
+                            ErrorBar::new_vertical(
+                                x.log10(),
+                                f.mean - h,
+                                f.mean,
+                                f.mean + h,
+                                col.stroke_width(1),
+                                6,
+                            )
                         }))
                         .map_err(|e| err(e.to_string()))?;
                     chart
                         .draw_series(mine.iter().map(|(p, x, on)| {
                             let size = if *on { 7 } else { 4 };
-                            Circle::new((*x, p.final_return.mean), size, col.filled())
+                            Circle::new((x.log10(), p.final_return.mean), size, col.filled())
                         }))
                         .map_err(|e| err(e.to_string()))?
                         .label(*a)
@@ -433,7 +447,7 @@ impl Front {
                             } else {
                                 "none".into()
                             };
-                            Text::new(t, (*x, p.final_return.mean), ("sans-serif", 12))
+                            Text::new(t, (x.log10(), p.final_return.mean), ("sans-serif", 12))
                         }))
                         .map_err(|e| err(e.to_string()))?;
                 }
