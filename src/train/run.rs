@@ -55,7 +55,6 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use sha2::{Digest, Sha256};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -500,7 +499,7 @@ impl Run {
     }
 
     fn write_config(&self) -> Result<()> {
-        let sha = hex(&Sha256::digest(self.plan.model_text.as_bytes()));
+        let sha = crate::report::sha256_hex(self.plan.model_text.as_bytes());
         let doc = serde_json::json!({
             "program": { "name": "psoc", "version": env!("CARGO_PKG_VERSION") },
             "settings": self.cfg,
@@ -1081,6 +1080,3 @@ fn skip_bits(src: &mut dyn MaskSource, mut n: u64) -> Result<()> {
     Ok(())
 }
 
-fn hex(b: &[u8]) -> String {
-    b.iter().map(|x| format!("{x:02x}")).collect()
-}
