@@ -76,6 +76,20 @@ pub struct Welch {
     pub df: f64,
     /// Two-sided p-value.
     pub p: f64,
+    /// Standard error of the difference, √(s_a²/n_a + s_b²/n_b).
+    pub se: f64,
+}
+
+impl Welch {
+    /// The (1 − α) interval of m_a − m_b: diff ± t(1 − α/2, df)·se (NaN ends where the test
+    /// is undefined; the point itself when both samples are constant).
+    pub fn diff_interval(&self, alpha: f64) -> (f64, f64) {
+        if self.se == 0.0 {
+            return (self.diff, self.diff);
+        }
+        let h = t_quantile(1.0 - alpha / 2.0, self.df) * self.se;
+        (self.diff - h, self.diff + h)
+    }
 }
 
 /// Welch's t-test of `a` against `b`: t = (m_a − m_b)/√(s_a²/n_a + s_b²/n_b), two-sided p
@@ -91,6 +105,7 @@ pub fn welch(a: &[f64], b: &[f64]) -> Welch {
             t: f64::NAN,
             df: f64::NAN,
             p: f64::NAN,
+            se: f64::NAN,
         };
     }
     let (va, vb) = (sa * sa / na as f64, sb * sb / nb as f64);
@@ -106,6 +121,7 @@ pub fn welch(a: &[f64], b: &[f64]) -> Welch {
             },
             df: f64::NAN,
             p,
+            se: 0.0,
         };
     }
     let t = diff / se2.sqrt();
@@ -113,7 +129,13 @@ pub fn welch(a: &[f64], b: &[f64]) -> Welch {
     let p = StudentsT::new(0.0, 1.0, df)
         .map(|d| 2.0 * d.cdf(-t.abs()))
         .unwrap_or(f64::NAN);
-    Welch { diff, t, df, p }
+    Welch {
+        diff,
+        t,
+        df,
+        p,
+        se: se2.sqrt(),
+    }
 }
 
 /// Holm's step-down adjusted p-values, in the order given: sort ascending, adjusted
@@ -168,6 +190,9 @@ mod tests {
         assert!((w.t + 1.975_658_322_294_524).abs() < 1e-12, "{w:?}");
         assert!((w.df - 7.711_133_400_200_603).abs() < 1e-9, "{w:?}");
         assert!((w.p - 0.084_956_066_297_243_37).abs() < 1e-9, "{w:?}");
+        // scipy ttest_ind(...).confidence_interval(0.95): (-4.784698226331204, 0.38469822633120376).
+        let (lo, hi) = w.diff_interval(0.05);
+        assert!((lo + 4.784_698_226_331_204).abs() < 1e-8 && (hi - 0.384_698_226_331_203_8).abs() < 1e-8);
     }
 
     #[test]

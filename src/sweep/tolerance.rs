@@ -129,6 +129,8 @@ pub struct Level {
     pub battery: BatteryView,
     pub final_return: Interval,
     pub diff_vs_control: Option<f64>,
+    /// 95% interval of the difference (Welch): the harm or gain the seeds cannot exclude.
+    pub diff_ci95: Option<(f64, f64)>,
     pub p_holm: Option<f64>,
     pub detectable_diff: Option<f64>,
     pub learning: Learning,
@@ -381,6 +383,7 @@ pub fn study(
             battery,
             final_return: row.final_value,
             diff_vs_control: row.vs_control.map(|w| w.diff),
+            diff_ci95: row.vs_control.map(|w| w.diff_interval(report.alpha)),
             p_holm: row.p_holm,
             detectable_diff: row.detectable_diff,
             learning,
@@ -469,7 +472,7 @@ impl Tolerance {
                 .join(", ")),
             b0.map_or(f64::NAN, |b| b.alpha),
         );
-        s += "| setting | non-ideality | level | battery (streams failed) | tests that fail | lane keep rates (min – max) | final (95% CI) | Δ vs control | p (Holm) | Δ80 | learning | mask energy / epoch |\n";
+        s += "| setting | non-ideality | level | battery (streams failed) | tests that fail | lane keep rates (min – max) | final (95% CI) | Δ vs control (95% CI) | p (Holm) | Δ80 | learning | mask energy / epoch |\n";
         s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for l in &self.levels {
             let f = &l.final_return;
@@ -500,7 +503,10 @@ impl Tolerance {
                 f.mean,
                 f.lo(),
                 f.hi(),
-                o(l.diff_vs_control, 1),
+                match (l.diff_vs_control, l.diff_ci95) {
+                    (Some(d), Some((a, b))) if d.is_finite() => format!("{d:.1} [{a:.1}, {b:.1}]"),
+                    _ => "–".into(),
+                },
                 o(l.p_holm, 4),
                 o(l.detectable_diff, 1),
                 learning_text(l.learning),
@@ -560,6 +566,8 @@ impl Tolerance {
             "final_ci95_low",
             "final_ci95_high",
             "diff_vs_control",
+            "diff_ci95_low",
+            "diff_ci95_high",
             "p_holm",
             "detectable_diff_power80",
             "learning",
@@ -591,6 +599,8 @@ impl Tolerance {
                 o(Some(f.lo())),
                 o(Some(f.hi())),
                 o(l.diff_vs_control),
+                o(l.diff_ci95.map(|c| c.0)),
+                o(l.diff_ci95.map(|c| c.1)),
                 o(l.p_holm),
                 o(l.detectable_diff),
                 learning_text(l.learning).replace(' ', "_"),
@@ -637,6 +647,7 @@ mod tests {
             },
             final_return: super::super::stats::t_interval(&[1.0, 2.0], 0.05),
             diff_vs_control: None,
+            diff_ci95: None,
             p_holm: None,
             detectable_diff: None,
             learning,

@@ -1079,4 +1079,3 @@ fn skip_bits(src: &mut dyn MaskSource, mut n: u64) -> Result<()> {
     }
     Ok(())
 }
-
