@@ -382,7 +382,7 @@ pub fn run(a: &Args) -> Result<()> {
                         crate::sweep::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
                     t.write(&dest, &title)?;
                     print!("\n{}", t.markdown());
-                    files += ", tolerance.md, tolerance.csv, tolerance.json";
+                    files += ", tolerance.md, tolerance.csv, tolerance.json, tolerance.svg";
                 }
                 println!("\nwritten to {} ({files})\n", dest.display());
             }

@@ -611,14 +611,135 @@ impl Tolerance {
         s
     }
 
-    /// Write tolerance.md, tolerance.csv and tolerance.json into `dir`.
+    /// Write tolerance.md, tolerance.csv, tolerance.json and tolerance.svg into `dir`.
     pub fn write(&self, dir: &Path, title: &str) -> Result<()> {
         write_atomic(
             &dir.join("tolerance.md"),
             format!("# {title}: non-ideality tolerance\n\n{}", self.markdown()).as_bytes(),
         )?;
         write_atomic(&dir.join("tolerance.csv"), self.csv().as_bytes())?;
-        write_json(&dir.join("tolerance.json"), self)
+        write_json(&dir.join("tolerance.json"), self)?;
+        write_atomic(&dir.join("tolerance.svg"), self.svg(title)?.as_bytes())
+    }
+
+    /// One panel per kind with levels beyond zero: the final return (mean, 95% bar) against
+    /// the level, `none` at level 0, the control's interval as a grey band; a ring marks a
+    /// level the battery fails.
+    pub fn svg(&self, title: &str) -> Result<String> {
+        use plotters::prelude::*;
+        let err = |e: String| Error::internal(format!("tolerance plot: {e}"));
+        let control = self.levels.iter().find(|l| l.learning == Learning::Control);
+        let kinds: Vec<&Finding> = self.findings.iter().collect();
+        let bar = |f: &Interval| {
+            let h = if f.half_width.is_finite() {
+                f.half_width
+            } else {
+                0.0
+            };
+            (f.mean - h, f.mean + h)
+        };
+        let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for l in self.levels.iter().filter(|l| l.final_return.mean.is_finite()) {
+            let (a, b) = bar(&l.final_return);
+            y0 = y0.min(a);
+            y1 = y1.max(b);
+        }
+        if kinds.is_empty() || !y0.is_finite() {
+            return Err(err(
+                "no non-ideality with a level beyond zero and a finished run".into()
+            ));
+        }
+        let pad = ((y1 - y0) * 0.06).max(1e-9);
+        let mut s = String::new();
+        {
+            let w = 480 * kinds.len() as u32;
+            let root = SVGBackend::with_string(&mut s, (w.max(640), 560)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+            let root = root
+                .titled(title, ("sans-serif", 20))
+                .map_err(|e| err(e.to_string()))?;
+            for (area, f) in root.split_evenly((1, kinds.len())).iter().zip(&kinds) {
+                let pts: Vec<&Level> = self
+                    .levels
+                    .iter()
+                    .filter(|l| (l.kind == f.kind || l.kind == Kind::None) && l.final_return.mean.is_finite())
+                    .collect();
+                let xmax = pts.iter().map(|l| l.level).fold(0.0, f64::max).max(1e-12) * 1.1;
+                let scale = if f.kind == Kind::Offset { 1e3 } else { 1.0 };
+                let mut chart = ChartBuilder::on(area)
+                    .margin(15)
+                    .x_label_area_size(45)
+                    .y_label_area_size(60)
+                    .build_cartesian_2d(-0.05 * xmax * scale..xmax * scale, (y0 - pad)..(y1 + pad))
+                    .map_err(|e| err(e.to_string()))?;
+                let xdesc = match f.kind {
+                    Kind::Offset => "lane offset σ (mV)",
+                    k => k.name(),
+                };
+                chart
+                    .configure_mesh()
+                    .x_desc(xdesc)
+                    .y_desc(format!("final {} (mean, 95% CI)", self.column))
+                    .draw()
+                    .map_err(|e| err(e.to_string()))?;
+                if let Some(c) = control {
+                    let (a, b) = bar(&c.final_return);
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(-0.05 * xmax * scale, a), (xmax * scale, b)],
+                            BLACK.mix(0.08).filled(),
+                        )))
+                        .map_err(|e| err(e.to_string()))?
+                        .label("ideal masks (95% CI)")
+                        .legend(|(x, y)| {
+                            Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLACK.mix(0.2).filled())
+                        });
+                }
+                let col = crate::report::plot::colour(0);
+                chart
+                    .draw_series(pts.iter().map(|l| {
+                        let (a, b) = bar(&l.final_return);
+                        ErrorBar::new_vertical(
+                            l.level * scale,
+                            a,
+                            l.final_return.mean,
+                            b,
+                            col.stroke_width(1),
+                            8,
+                        )
+                    }))
+                    .map_err(|e| err(e.to_string()))?;
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .map(|l| Circle::new((l.level * scale, l.final_return.mean), 4, col.filled())),
+                    )
+                    .map_err(|e| err(e.to_string()))?
+                    .label("hardware masks")
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+                let red = RGBColor(200, 30, 30);
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .filter(|l| l.battery.verdict == Verdict::Fail)
+                            .map(|l| {
+                                Circle::new((l.level * scale, l.final_return.mean), 8, red.stroke_width(2))
+                            }),
+                    )
+                    .map_err(|e| err(e.to_string()))?
+                    .label("battery FAIL")
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.stroke_width(2)));
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(|e| err(e.to_string()))?;
+            }
+            root.present().map_err(|e| err(e.to_string()))?;
+        }
+        Ok(s)
     }
 }
 
