@@ -421,7 +421,7 @@ impl FixedMlp {
                 return Ok(());
             }
         }
-        self.forward_impl(x, masks, scratch, out, sat);
+        self.forward_impl(x, masks, scratch, out, sat, |_, _| {});
         Ok(())
     }
 
@@ -436,17 +436,20 @@ impl FixedMlp {
         out: &mut [f64],
         sat: &mut Saturations,
     ) {
-        self.forward_impl(x, masks, scratch, out, sat)
+        self.forward_impl(x, masks, scratch, out, sat, |_, _| {})
     }
 
+    /// The forward pass; `on_layer(k, y)` sees layer k's output words (a no-op closure
+    /// compiles away on the acting path; [`FixedMlp::layer_errors`] measures with it).
     #[inline(always)]
-    fn forward_impl(
+    fn forward_impl<F: FnMut(usize, &[i32])>(
         &self,
         x: &[f64],
         masks: Option<&MaskBits>,
         scratch: &mut HostScratch,
         out: &mut [f64],
         sat: &mut Saturations,
+        mut on_layer: F,
     ) {
         let mut a = std::mem::take(&mut scratch.a);
         let mut b = std::mem::take(&mut scratch.b);
@@ -456,13 +459,14 @@ impl FixedMlp {
             sat.input += q.overflowed as u64;
             a.push(q.value as i32);
         }
-        for l in &self.layers {
+        for (k, l) in self.layers.iter().enumerate() {
             if let (Some(off), Some(m)) = (l.mask_offset, masks) {
                 and_mask(&mut a, &m[off..off + l.n_in]);
             }
             b.clear();
             b.resize(l.n_out, 0);
             self.layer(l, &a, &mut b, &mut scratch.acc, &mut scratch.acc32, sat);
+            on_layer(k, &b);
             std::mem::swap(&mut a, &mut b);
         }
         let lsb = self.out_lsb();
@@ -597,34 +601,20 @@ impl FixedMlp {
         self.check_io(x, masks, &out)?;
         let (acts, bounds) = self.reference(x, masks);
         let mut sat = Saturations::default();
-        let (mut acc, mut acc32) = (Vec::new(), Vec::new());
-        let mut a: Vec<i32> = x
-            .iter()
-            .map(|&v| {
-                let q = self.fmt.quantize(v);
-                sat.input += q.overflowed as u64;
-                q.value as i32
-            })
-            .collect();
         let mut errs = Vec::with_capacity(self.layers.len());
-        for ((l, float), &bound) in self.layers.iter().zip(&acts).zip(&bounds) {
-            if let (Some(off), Some(m)) = (l.mask_offset, masks) {
-                and_mask(&mut a, &m[off..off + l.n_in]);
-            }
-            let mut b = vec![0i32; l.n_out];
-            self.layer(l, &a, &mut b, &mut acc, &mut acc32, &mut sat);
-            let lsb = self.fmt.with_frac(l.fmt.y_frac).lsb();
-            let measured = b
+        let mut scratch = HostScratch::default();
+        self.forward_impl(x, masks, &mut scratch, &mut out, &mut sat, |k, y| {
+            let lsb = self.fmt.with_frac(self.layers[k].fmt.y_frac).lsb();
+            let measured = y
                 .iter()
-                .zip(float)
+                .zip(&acts[k])
                 .map(|(&q, f)| (q as f64 * lsb - f).abs())
                 .fold(0.0, f64::max);
-            errs.push(LayerError { measured, bound });
-            a = b;
-        }
-        for (o, &q) in out.iter_mut().zip(&a) {
-            *o = q as f64 * self.out_lsb();
-        }
+            errs.push(LayerError {
+                measured,
+                bound: bounds[k],
+            });
+        });
         Ok((errs, sat.total() > 0))
     }
 
