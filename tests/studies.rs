@@ -3,7 +3,8 @@
 //! PCMOS masks with 100 mV lane offsets, reported with both studies. Checked: each setting's
 //! non-ideality and level come from the architecture its runs recorded; the battery tells the
 //! offset masks from the clean ones (deterministic: fixed seeds, fixed streams); the learning
-//! verdict follows the report's Holm p-values; the front is exactly the non-dominated set; a
+//! verdict follows the report's Holm p-values; the front is exactly the non-dominated set (costs
+//! within 1 % tied); a
 //! run record whose architecture was edited after the run is refused, naming file and field.
 
 use serde_json::Value;
@@ -144,10 +145,16 @@ fn the_studies_place_each_setting_and_judge_it_twice() {
             .map(|p| Some((p[key].as_f64()?, p["final_return"]["mean"].as_f64()?)))
             .collect();
         for (i, a) in xy.iter().enumerate() {
+            // Energies within 1 % (the default --front-tolerance) are ties broken by return.
+            let same = |x: f64, y: f64| (x - y).abs() <= 0.01 * x.abs().max(y.abs());
             let beaten = a.is_some_and(|a| {
-                xy.iter()
-                    .flatten()
-                    .any(|b| b.0 <= a.0 && b.1 >= a.1 && (b.0 < a.0 || b.1 > a.1))
+                xy.iter().flatten().any(|b| {
+                    if same(a.0, b.0) {
+                        b.1 > a.1
+                    } else {
+                        b.0 < a.0 && b.1 >= a.1
+                    }
+                })
             });
             assert_eq!(
                 pts[i][flag].as_bool(),

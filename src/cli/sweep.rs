@@ -99,6 +99,9 @@ pub enum Cmd {
         /// Actor-workload forward passes behind each point's Γ (pareto). Default 100000.
         #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_FORWARDS)]
         forwards: u64,
+        /// Relative energy difference counted as a tie on the fronts (pareto). Default 0.01.
+        #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_COST_TOLERANCE)]
+        front_tolerance: f64,
         /// Bits the battery draws per setting (tolerance). Default 2^20.
         #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_BITS)]
         battery_bits: u64,
@@ -285,6 +288,7 @@ pub fn run(a: &Args) -> Result<()> {
             by,
             study,
             forwards,
+            front_tolerance,
             battery_bits,
             battery_alpha,
             battery_streams,
@@ -362,7 +366,8 @@ pub fn run(a: &Args) -> Result<()> {
                 let mut files =
                     "report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg".to_string();
                 if study.contains(&Study::Pareto) {
-                    let f = crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed)?;
+                    let f =
+                        crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
                     f.write(&dest, &title)?;
                     print!("\n{}", f.markdown());
                     files += ", pareto.md, pareto.csv, pareto.json, pareto.svg";

@@ -63,6 +63,8 @@ pub struct Front {
     pub last_epochs: usize,
     /// The actor workload's passes and seed behind Γ and the energy per bit.
     pub workload_forwards: u64,
+    /// Relative energy difference counted as a tie on the fronts.
+    pub cost_tolerance: f64,
     pub workload_seed: u64,
     pub points: Vec<Point>,
 }
@@ -76,11 +78,20 @@ pub fn mask_energy(row: &super::report::Row) -> f64 {
     }
 }
 
+/// Relative difference of energy below which two settings count as spending the same
+/// (default of `--front-tolerance`): keep rates move an architecture's energy per epoch by
+/// less than 0.01 %, and a front decided by such a margin would be decided by noise in the
+/// returns alone.
+pub const DEFAULT_COST_TOLERANCE: f64 = 0.01;
+
 /// For each point (cost, value), the indices of the points that dominate it: cost no higher,
-/// value no lower, one of them strictly. Points with a non-finite coordinate neither dominate
-/// nor are dominated (they are off the plane); their list is empty and they are not on it.
-pub fn dominated_by(points: &[(f64, f64)]) -> Vec<Vec<usize>> {
+/// value no lower, one of them strictly. Costs within a relative `tol` of each other count as
+/// equal, so a point is beaten by a same-cost point of higher value, or by a point cheaper by
+/// more than `tol` of no lower value. Points with a non-finite coordinate neither dominate nor
+/// are dominated (they are off the plane); their list is empty and they are not on it.
+pub fn dominated_by(points: &[(f64, f64)], tol: f64) -> Vec<Vec<usize>> {
     let fin = |&(c, v): &(f64, f64)| c.is_finite() && v.is_finite();
+    let same = |a: f64, b: f64| (a - b).abs() <= tol * a.abs().max(b.abs());
     points
         .iter()
         .map(|p| {
@@ -90,7 +101,14 @@ pub fn dominated_by(points: &[(f64, f64)]) -> Vec<Vec<usize>> {
             points
                 .iter()
                 .enumerate()
-                .filter(|(_, q)| fin(q) && q.0 <= p.0 && q.1 >= p.1 && (q.0 < p.0 || q.1 > p.1))
+                .filter(|(_, q)| {
+                    fin(q)
+                        && if same(q.0, p.0) {
+                            q.1 > p.1
+                        } else {
+                            q.0 < p.0 && q.1 >= p.1
+                        }
+                })
                 .map(|(j, _)| j)
                 .collect()
         })
@@ -98,9 +116,12 @@ pub fn dominated_by(points: &[(f64, f64)]) -> Vec<Vec<usize>> {
 }
 
 /// Build the front from a report and the settings it was made of (same order).
-pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64) -> Result<Front> {
+pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, tol: f64) -> Result<Front> {
     if !(1..=10_000_000).contains(&forwards) {
         return Err(Error::out_of_range("--forwards", forwards, "[1, 10000000]"));
+    }
+    if !(0.0..=0.5).contains(&tol) {
+        return Err(Error::out_of_range("--front-tolerance", tol, "[0, 0.5]"));
     }
     let mut points = Vec::new();
     for (row, s) in report.rows.iter().zip(settings) {
@@ -154,7 +175,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64) ->
         .iter()
         .map(|p| (p.mask_energy_per_bit_j.unwrap_or(f64::NAN), p.final_return.mean))
         .collect();
-    let (da, db) = (dominated_by(&acting), dominated_by(&per_bit));
+    let (da, db) = (dominated_by(&acting, tol), dominated_by(&per_bit, tol));
     let labels: Vec<String> = points.iter().map(|p| p.label.clone()).collect();
     for (i, p) in points.iter_mut().enumerate() {
         let on = |xy: (f64, f64)| xy.0.is_finite() && xy.1.is_finite();
@@ -167,6 +188,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64) ->
         column: report.column.clone(),
         last_epochs: report.last_epochs,
         workload_forwards: forwards,
+        cost_tolerance: tol,
         workload_seed: seed,
         points,
     })
@@ -205,8 +227,13 @@ impl Front {
             "Final {} (mean of the last {} epochs per run; mean over seeds, 95% Student-t interval) \
              against energy. Acting and mask energy per epoch: the runs' progress.csv. Energy per \
              mask bit and Γ: the actor workload on the recorded architecture ({} forward passes, \
-             seed {}). Front: no other setting has at least the mean return at no more energy.\n\n",
-            self.column, self.last_epochs, self.workload_forwards, self.workload_seed
+             seed {}). Front: no other setting has at least the mean return at no more energy \
+             (energies within {}% of each other count as equal, so a tie is broken by return).\n\n",
+            self.column,
+            self.last_epochs,
+            self.workload_forwards,
+            self.workload_seed,
+            self.cost_tolerance * 100.0
         );
         s += "| setting | architecture | keep (asked / made) | final (95% CI) | acting energy / epoch | mask energy / epoch | energy / mask bit | Γ eq. 4 | Γ eq. 5 | front: acting | front: per bit |\n";
         s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -474,11 +501,27 @@ mod tests {
         // (cost, value): 0 is beaten by 1 (cheaper, better); 2 and 1 trade off; 3 equals 1
         // exactly (neither beats the other); 4 is off the plane.
         let pts = [(2.0, 1.0), (1.0, 2.0), (3.0, 5.0), (1.0, 2.0), (f64::NAN, 9.0)];
-        let d = dominated_by(&pts);
+        let d = dominated_by(&pts, 0.0);
         assert_eq!(d[0], vec![1, 3]);
         assert!(d[1].is_empty() && d[2].is_empty() && d[3].is_empty() && d[4].is_empty());
         // A point better on value at equal cost dominates.
-        let d = dominated_by(&[(1.0, 1.0), (1.0, 1.5)]);
+        let d = dominated_by(&[(1.0, 1.0), (1.0, 1.5)], 0.0);
         assert_eq!(d, vec![vec![1], vec![]]);
+    }
+
+    #[test]
+    fn costs_within_the_tolerance_are_ties_broken_by_value() {
+        // 0 is cheaper than 1 by 0.005 %: without a tolerance both are on the front, with 1 %
+        // the better return wins; 2 is cheaper by 50 % and stays on it.
+        let pts = [(1.0, 237.3), (1.00005, 336.8), (0.5, 100.0)];
+        assert!(dominated_by(&pts, 0.0).iter().all(|d| d.is_empty()));
+        let d = dominated_by(&pts, 0.01);
+        assert_eq!(d, vec![vec![1], vec![], vec![]]);
+        // A tie on cost and value beats neither.
+        assert!(
+            dominated_by(&[(1.0, 2.0), (1.001, 2.0)], 0.01)
+                .iter()
+                .all(|d| d.is_empty())
+        );
     }
 }
