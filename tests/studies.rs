@@ -5,7 +5,8 @@
 //! offset masks from the clean ones (deterministic: fixed seeds, fixed streams); the learning
 //! verdict follows the report's Holm p-values; the front is exactly the non-dominated set (costs
 //! within 1 % tied); a
-//! run record whose architecture was edited after the run is refused, naming file and field.
+//! run record whose architecture was edited after the run is refused, naming file and field;
+//! a bad study argument is refused before any file is written.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -174,6 +175,26 @@ fn the_studies_place_each_setting_and_judge_it_twice() {
             .unwrap()
             .starts_with("setting,")
     );
+
+    // A bad study argument: refused before any file is written.
+    let o = psoc(
+        &[
+            "sweep",
+            "report",
+            "s",
+            "--study",
+            "tolerance",
+            "--battery-bits",
+            "10",
+            "--out",
+            "nothing",
+        ],
+        d.path(),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--battery-bits") && err.contains("10"), "{err}");
+    assert!(!d.path().join("nothing").exists(), "no partial report");
 
     // A run record whose architecture was edited after the run: refused, naming the field.
     let done = s.join("runs").join("0003").join("config.json");

@@ -294,6 +294,12 @@ pub fn run(a: &Args) -> Result<()> {
             battery_streams,
             study_seed,
         } => {
+            // The studies' arguments are checked before any file is written.
+            crate::sweep::pareto::check_args(*forwards, *front_tolerance)?;
+            crate::sweep::tolerance::check_args(*battery_bits, *battery_alpha, *battery_streams)?;
+            let seeds: Vec<u64> = (0..*battery_streams as u64)
+                .map(|k| study_seed.wrapping_add(k))
+                .collect();
             let here =
                 std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
             let out = out.as_ref().map(|o| here.join(o));
@@ -373,16 +379,6 @@ pub fn run(a: &Args) -> Result<()> {
                     files += ", pareto.md, pareto.csv, pareto.json, pareto.svg";
                 }
                 if study.contains(&Study::Tolerance) {
-                    if !(1..=100).contains(battery_streams) {
-                        return Err(Error::out_of_range(
-                            "--battery-streams",
-                            battery_streams,
-                            "[1, 100]",
-                        ));
-                    }
-                    let seeds: Vec<u64> = (0..*battery_streams as u64)
-                        .map(|k| study_seed.wrapping_add(k))
-                        .collect();
                     let t =
                         crate::sweep::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
                     t.write(&dest, &title)?;

@@ -115,14 +115,20 @@ pub fn dominated_by(points: &[(f64, f64)], tol: f64) -> Vec<Vec<usize>> {
         .collect()
 }
 
-/// Build the front from a report and the settings it was made of (same order).
-pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, tol: f64) -> Result<Front> {
+/// Check the study's own arguments (before any report is written).
+pub fn check_args(forwards: u64, tol: f64) -> Result<()> {
     if !(1..=10_000_000).contains(&forwards) {
         return Err(Error::out_of_range("--forwards", forwards, "[1, 10000000]"));
     }
     if !(0.0..=0.5).contains(&tol) {
         return Err(Error::out_of_range("--front-tolerance", tol, "[0, 0.5]"));
     }
+    Ok(())
+}
+
+/// Build the front from a report and the settings it was made of (same order).
+pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, tol: f64) -> Result<Front> {
+    check_args(forwards, tol)?;
     let mut points = Vec::new();
     for (row, s) in report.rows.iter().zip(settings) {
         let Some(rec) = Recorded::of(s)? else {

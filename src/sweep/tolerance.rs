@@ -251,7 +251,7 @@ fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<Batte
     }
     let first = reports
         .first()
-        .ok_or_else(|| Error::out_of_range("--battery-seeds", 0, "[1, 100]"))?;
+        .ok_or_else(|| Error::out_of_range("--battery-streams", 0, "[1, 100]"))?;
     let mut test_failures: Vec<(String, usize)> = Vec::new();
     for t in reports
         .iter()
@@ -334,16 +334,11 @@ pub fn findings(levels: &[Level]) -> Vec<Finding> {
         .collect()
 }
 
-/// Build the study from a report and its settings (same order).
-pub fn study(
-    report: &Report,
-    settings: &[Setting],
-    bits: u64,
-    alpha: f64,
-    seeds: &[u64],
-) -> Result<Tolerance> {
-    if !(1..=100).contains(&seeds.len()) {
-        return Err(Error::out_of_range("--battery-seeds", seeds.len(), "[1, 100]"));
+/// Check the study's own arguments (before any report is written): bits per stream, the
+/// battery's α and the number of streams.
+pub fn check_args(bits: u64, alpha: f64, streams: usize) -> Result<()> {
+    if !(1..=100).contains(&streams) {
+        return Err(Error::out_of_range("--battery-streams", streams, "[1, 100]"));
     }
     if !(1024..=quality::MAX_BITS).contains(&bits) {
         return Err(Error::out_of_range(
@@ -355,6 +350,18 @@ pub fn study(
     if !(alpha > 0.0 && alpha <= 0.5) {
         return Err(Error::out_of_range("--battery-alpha", alpha, "(0, 0.5]"));
     }
+    Ok(())
+}
+
+/// Build the study from a report and its settings (same order).
+pub fn study(
+    report: &Report,
+    settings: &[Setting],
+    bits: u64,
+    alpha: f64,
+    seeds: &[u64],
+) -> Result<Tolerance> {
+    check_args(bits, alpha, seeds.len())?;
     let mut levels = Vec::new();
     for (row, s) in report.rows.iter().zip(settings) {
         let Some(rec) = Recorded::of(s)? else {
