@@ -222,6 +222,15 @@ fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
 
 /// The battery on `bits` bits of the setting's masks, one stream per seed of `seeds`.
 fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<BatteryView> {
+    if let crate::train::MaskSpec::Trace(p) = rec.cfg.mask_spec() {
+        // A trace is one fixed stream, not a source to draw seeded streams from.
+        return Err(Error::bad_input(format!(
+            "masks `trace:{}`: the tolerance study draws seeded streams from an architecture or \
+             the ideal source; test a trace with `psoc masks analyze {}`",
+            p.display(),
+            p.display()
+        )));
+    }
     let mut reports = Vec::new();
     let mut lanes = 1;
     let mut n_bits = bits;
