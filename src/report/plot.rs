@@ -4,6 +4,26 @@
 use super::format::eng;
 use crate::error::{Error, Result};
 
+/// Draw `chart`'s legend the way psoc's line and point figures do: a white box, 80 % opaque,
+/// black border, at `pos`.
+pub fn legend<'a, DB, CT>(
+    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
+    pos: plotters::chart::SeriesLabelPosition,
+) -> Result<()>
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    use plotters::prelude::*;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(pos)
+        .draw()
+        .map_err(|e| Error::internal(format!("plot legend: {e}")))
+}
+
 /// One curve pair of the Γ-vs-flux plot: an architecture's measured points and predicted line.
 #[derive(Debug, Clone)]
 pub struct GammaSeries {
@@ -240,13 +260,7 @@ pub fn lines_svg(lines: &[Line], title: &str, x_desc: &str, y_desc: &str) -> Res
                 .draw_series(p.into_iter().map(|q| Circle::new(q, 3, col.filled())))
                 .map_err(|e| err(e.to_string()))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(|e| err(e.to_string()))?;
     }
     Ok(s)

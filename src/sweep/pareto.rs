@@ -69,15 +69,6 @@ pub struct Front {
     pub points: Vec<Point>,
 }
 
-/// The mask bits' energy per epoch of a report row, J (0 when the acting path spent none).
-pub fn mask_energy(row: &super::report::Row) -> f64 {
-    if row.acting_energy_per_epoch_j == 0.0 {
-        0.0
-    } else {
-        row.acting_energy_per_epoch_j * row.mask_energy_share
-    }
-}
-
 /// Relative difference of energy below which two settings count as spending the same
 /// (default of `--front-tolerance`): keep rates move an architecture's energy per epoch by
 /// less than 0.01 %, and a front decided by such a margin would be decided by noise in the
@@ -159,7 +150,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
             dropout_at: rec.cfg.dropout_at.clone(),
             final_return: row.final_value,
             acting_energy_per_epoch_j: row.acting_energy_per_epoch_j,
-            mask_energy_per_epoch_j: mask_energy(row),
+            mask_energy_per_epoch_j: row.mask_energy_per_epoch_j(),
             mask_energy_per_bit_j: per_bit,
             gamma_eq4: g4,
             gamma_eq5: g5,
@@ -484,13 +475,7 @@ impl Front {
                         }))
                         .map_err(|e| err(e.to_string()))?;
                 }
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .position(SeriesLabelPosition::LowerRight)
-                    .draw()
-                    .map_err(|e| err(e.to_string()))?;
+                crate::report::plot::legend(&mut chart, SeriesLabelPosition::LowerRight)?;
             }
             root.present().map_err(|e| err(e.to_string()))?;
         }

@@ -70,6 +70,17 @@ pub struct Row {
     pub mask_time_share: f64,
 }
 
+impl Row {
+    /// The mask bits' energy per epoch, J (0 when the acting path spent none).
+    pub fn mask_energy_per_epoch_j(&self) -> f64 {
+        if self.acting_energy_per_epoch_j == 0.0 {
+            0.0
+        } else {
+            self.acting_energy_per_epoch_j * self.mask_energy_share
+        }
+    }
+}
+
 /// The report.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
@@ -529,13 +540,7 @@ pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -
                 .label(format!("{} (n = {})", c.label, c.n))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        crate::report::plot::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(|e| err(e.to_string()))?;
     }
     Ok(s)

@@ -404,7 +404,7 @@ pub fn study(
             detectable_diff: row.detectable_diff,
             learning,
             acting_energy_per_epoch_j: row.acting_energy_per_epoch_j,
-            mask_energy_per_epoch_j: super::pareto::mask_energy(row),
+            mask_energy_per_epoch_j: row.mask_energy_per_epoch_j(),
         });
     }
     if levels.is_empty() {
@@ -745,13 +745,7 @@ impl Tolerance {
                     .map_err(|e| err(e.to_string()))?
                     .label("battery FAIL")
                     .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.stroke_width(2)));
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(|e| err(e.to_string()))?;
+                crate::report::plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
             }
             root.present().map_err(|e| err(e.to_string()))?;
         }
