@@ -144,6 +144,18 @@ pub struct Args {
     /// Evaluation steps per epoch (0 = none) [ddpg.eval_samples]
     #[arg(long)]
     pub eval_samples: Option<usize>,
+    /// Evaluate after every k-th epoch (0 = none of these) [evaluation.every]
+    #[arg(long)]
+    pub eval_every: Option<usize>,
+    /// Also evaluate after each of the last m epochs [evaluation.last]
+    #[arg(long)]
+    pub eval_last: Option<usize>,
+    /// Whole episodes per evaluation (0 = until --eval-steps) [evaluation.episodes]
+    #[arg(long)]
+    pub eval_episodes: Option<usize>,
+    /// Whole episodes until at least this many steps per evaluation [evaluation.steps]
+    #[arg(long)]
+    pub eval_steps: Option<usize>,
 
     /// TRPO mean-network hidden sizes [trpo.hidden_sizes]
     #[arg(long)]
@@ -241,6 +253,10 @@ fn overrides(a: &Args) -> Result<Vec<(&'static str, Value)>> {
     put!(a.ou_mu, "ddpg.ou.mu");
     put!(a.ou_dt, "ddpg.ou.dt");
     put!(a.eval_samples, "ddpg.eval_samples");
+    put!(a.eval_every, "evaluation.every");
+    put!(a.eval_last, "evaluation.last");
+    put!(a.eval_episodes, "evaluation.episodes");
+    put!(a.eval_steps, "evaluation.steps");
     if let Some(s) = &a.trpo_hidden_sizes {
         o.push(("trpo.hidden_sizes", sizes("--trpo-hidden-sizes", s)?));
     }

@@ -65,6 +65,84 @@ pub struct TrainConfig {
     pub ddpg: DdpgParams,
     /// TRPO hyper-parameters.
     pub trpo: TrpoParams,
+    /// When the learned policy is evaluated, and on how many steps or episodes.
+    pub evaluation: Evaluation,
+}
+
+/// The evaluation protocol: which epochs end with an evaluation of the learned policy
+/// (deterministic: no exploration noise, dropout off, the float network), and its size.
+///
+/// The defaults are rllab's protocol, under which the paper's curves were drawn: DDPG
+/// evaluates after every epoch on whole paths until at least `ddpg.eval_samples` (10,000)
+/// steps; TRPO does not evaluate (its `AverageReturn` is the sampled paths', with dropout on).
+/// A cheaper protocol evaluates fewer epochs (`every`, `last`) or fewer episodes (`episodes`):
+/// `docs/POWER.md` chose one on the committed runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Evaluation {
+    /// Evaluate after epochs k, 2k, 3k, … (counted from 1); 0 = none of these. Default 1.
+    pub every: usize,
+    /// Also evaluate after each of the last m epochs of the run. Default 0.
+    pub last: usize,
+    /// Exactly this many whole episodes per evaluation (0 = whole episodes until `steps`).
+    /// Default 0.
+    pub episodes: usize,
+    /// Whole episodes until at least this many steps (0 = no evaluation). Default: DDPG
+    /// `ddpg.eval_samples` (rllab's name, 10,000), TRPO 0. Ignored when `episodes` > 0.
+    pub steps: Option<usize>,
+}
+
+impl Default for Evaluation {
+    fn default() -> Self {
+        Evaluation {
+            every: 1,
+            last: 0,
+            episodes: 0,
+            steps: None,
+        }
+    }
+}
+
+/// Largest `evaluation.episodes` and `evaluation.steps` (a guard against a typo that makes
+/// one evaluation outlast the run by orders of magnitude).
+pub const MAX_EVAL: usize = 100_000_000;
+
+/// What one evaluation takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EvalSize {
+    /// No evaluation.
+    None,
+    /// Exactly this many whole episodes.
+    Episodes(usize),
+    /// Whole episodes until at least this many steps.
+    MinSteps(usize),
+}
+
+impl Evaluation {
+    /// Whether the epoch numbered `epoch` (from 1) of a run of `epochs` ends with an
+    /// evaluation.
+    pub fn evaluates(&self, epoch: usize, epochs: usize) -> bool {
+        (self.every > 0 && epoch.is_multiple_of(self.every)) || epoch + self.last > epochs
+    }
+
+    /// Check ranges; errors name the field as `evaluation.<field>`.
+    pub fn validate(&self) -> Result<()> {
+        if self.episodes > MAX_EVAL {
+            return Err(Error::out_of_range(
+                "evaluation.episodes",
+                self.episodes,
+                &format!("[0, {MAX_EVAL}]"),
+            ));
+        }
+        if let Some(s) = self.steps.filter(|&s| s > MAX_EVAL) {
+            return Err(Error::out_of_range(
+                "evaluation.steps",
+                s,
+                &format!("[0, {MAX_EVAL}]"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for TrainConfig {
@@ -84,6 +162,7 @@ impl Default for TrainConfig {
             checkpoint_every: 1,
             ddpg: DdpgParams::default(),
             trpo: TrpoParams::default(),
+            evaluation: Evaluation::default(),
         }
     }
 }
@@ -159,6 +238,7 @@ impl TrainConfig {
             return Err(Error::out_of_range("checkpoint_every", 0, ">= 1"));
         }
         MaskSpec::parse(&self.masks)?;
+        self.evaluation.validate()?;
         self.ddpg.validate()?;
         self.trpo.validate()
     }
@@ -174,6 +254,31 @@ impl TrainConfig {
             MaskSpec::Hw(_) => HostKind::Fixed,
             _ => HostKind::Float,
         })
+    }
+
+    /// What one evaluation takes, after the algorithm's default.
+    pub fn eval_size(&self) -> EvalSize {
+        let e = &self.evaluation;
+        let steps = e.steps.unwrap_or(match self.algo {
+            Algo::Ddpg => self.ddpg.eval_samples,
+            Algo::Trpo => 0,
+        });
+        if e.episodes > 0 {
+            EvalSize::Episodes(e.episodes)
+        } else if steps > 0 {
+            EvalSize::MinSteps(steps)
+        } else {
+            EvalSize::None
+        }
+    }
+
+    /// What the evaluation after the epoch numbered `epoch` (from 1) takes.
+    pub fn eval_at(&self, epoch: usize) -> EvalSize {
+        if self.evaluation.evaluates(epoch, self.epochs) {
+            self.eval_size()
+        } else {
+            EvalSize::None
+        }
     }
 
     /// Hidden widths of the acting network.

@@ -7,6 +7,8 @@
 //! * [`calibration`]: the fixed host's calibration set (`auto` formats), carried across epochs;
 //! * [`hostlog`]: `host-formats.jsonl`, the host's formats, overflows and errors per epoch;
 //! * [`progress`]: progress.csv, written and read with the csv crate.
+//! * [`sources`]: one mask source from a `--masks` setting, with a run's constructors.
+//! * [`signature`]: the exploration signature of a mask source (`psoc explore`).
 //!
 //! Offers the CLI runs to start, resume and compare. Depends on `rl`, `host`, `nn`, `env`,
 //! `mask` and `chip`.
@@ -17,6 +19,8 @@ pub mod config;
 pub mod hostlog;
 pub mod progress;
 pub mod run;
+pub mod signature;
+pub mod sources;
 
-pub use config::{Algo, HostKind, MaskSpec, TrainConfig};
+pub use config::{Algo, EvalSize, Evaluation, HostKind, MaskSpec, TrainConfig};
 pub use run::*;

@@ -37,7 +37,7 @@
 
 use super::acting::{Acting, MaskPlan};
 use super::calibration::Calibration;
-use super::config::{Algo, HostKind, MaskSpec, TrainConfig};
+use super::config::{Algo, EvalSize, HostKind, MaskSpec, TrainConfig};
 use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
 use crate::env::Env;
@@ -292,6 +292,19 @@ pub const TRPO_COLUMNS: [&str; 25] = [
 /// ([`crate::chip::Ledger::mask_energy_j`], [`crate::chip::Ledger::mask_time_s`]).
 pub const MASK_COLUMNS: [&str; 2] = ["acting_mask_energy_j", "acting_mask_time_s"];
 
+/// The evaluation's columns (`TrainConfig::evaluation`): TRPO's deterministic, dropout-off
+/// evaluation (DDPG's is its `AverageReturn …`), the number of evaluation paths and the
+/// environment steps the evaluation took in the epoch (not counted in `EnvSteps`). NaN
+/// (returns) and 0 (counts) in epochs without an evaluation.
+pub const TRPO_EVAL_COLUMNS: [&str; 4] = [
+    "EvalAverageReturn",
+    "EvalStdReturn",
+    "EvalNumTrajs",
+    "EvalEnvSteps",
+];
+/// DDPG's evaluation counts (its returns are `AverageReturn …`).
+pub const DDPG_EVAL_COLUMNS: [&str; 2] = ["EvalNumTrajs", "EvalEnvSteps"];
+
 /// Every column of a run's progress.csv, in order.
 pub fn columns(algo: Algo) -> Vec<&'static str> {
     match algo {
@@ -300,14 +313,24 @@ pub fn columns(algo: Algo) -> Vec<&'static str> {
             c.push("acting_stall_fraction");
             c.push("HostSaturations");
             c.extend(MASK_COLUMNS);
+            c.extend(DDPG_EVAL_COLUMNS);
             c
         }
         Algo::Trpo => {
             let mut c = TRPO_COLUMNS.to_vec();
             c.extend(MASK_COLUMNS);
+            c.extend(TRPO_EVAL_COLUMNS);
             c
         }
     }
+}
+
+/// One evaluation: the undiscounted and discounted return of each path, and its steps.
+#[derive(Debug, Default)]
+struct Evaluated {
+    returns: Vec<f64>,
+    discounted: Vec<f64>,
+    steps: usize,
 }
 
 /// Start a new run of `cfg` in `out` (created; must not already hold a run).
@@ -717,11 +740,17 @@ impl Run {
         }
     }
 
-    /// Whole noise-free, dropout-off paths until ≥ `min_steps` steps; (returns, discounted).
-    fn evaluate(&mut self, net: &Mlp, e: u64, min_steps: usize, gamma: f64) -> Result<(Vec<f64>, Vec<f64>)> {
-        let (mut rets, mut drets) = (Vec::new(), Vec::new());
-        if min_steps == 0 {
-            return Ok((rets, drets));
+    /// The evaluation after epoch `e` (from 0), if the protocol has one there: whole
+    /// noise-free, dropout-off paths of the float network `net`, as many as `eval_at` says.
+    fn evaluate(&mut self, net: &Mlp, e: u64, gamma: f64) -> Result<Evaluated> {
+        let mut out = Evaluated::default();
+        let done = |out: &Evaluated| match self.cfg.eval_at(e as usize + 1) {
+            EvalSize::None => true,
+            EvalSize::Episodes(n) => out.returns.len() >= n,
+            EvalSize::MinSteps(n) => out.steps >= n,
+        };
+        if done(&out) {
+            return Ok(out);
         }
         let env = &mut self.eval_env;
         let (lo, hi) = {
@@ -730,9 +759,9 @@ impl Run {
         };
         let mut tape = Tape::new();
         let mut a = vec![0.0; env.action_dim()];
-        let mut steps = 0;
+        let mut clipped = a.clone();
         let mut first = true;
-        while steps < min_steps {
+        loop {
             let (mut obs, _) = env.reset(if first {
                 Some(derive_seed(self.cfg.seed, e, stream::EVAL_ENV))
             } else {
@@ -742,10 +771,15 @@ impl Run {
             let (mut r, mut dr, mut g) = (0.0, 0.0, 1.0);
             loop {
                 net.forward(&obs, &[], 1, Masks::Off, &mut tape)?;
-                scale_action(tape.output(), &lo, &hi, &mut a);
+                // TRPO's mean is unbounded: clip as its sampled actions are (DDPG's tanh
+                // output is inside already, so this changes none of its actions).
+                for (c, &m) in clipped.iter_mut().zip(tape.output()) {
+                    *c = m.clamp(-1.0, 1.0);
+                }
+                scale_action(&clipped, &lo, &hi, &mut a);
                 check_all_finite("evaluation action", &a)?;
                 let s = env.step(&a)?;
-                steps += 1;
+                out.steps += 1;
                 r += s.reward;
                 dr += g * s.reward;
                 g *= gamma;
@@ -754,10 +788,12 @@ impl Run {
                 }
                 obs = s.obs;
             }
-            rets.push(r);
-            drets.push(dr);
+            out.returns.push(r);
+            out.discounted.push(dr);
+            if done(&out) {
+                return Ok(out);
+            }
         }
-        Ok((rets, drets))
     }
 
     fn ddpg_epoch(&mut self) -> Result<Vec<f64>> {
@@ -857,8 +893,8 @@ impl Run {
         let ledger = acting.ledger();
         let sat = acting.saturations().total();
         self.end_acting(acting);
-        let (rets, drets) = self.evaluate(&actor, e, p.eval_samples, p.discount)?;
-        let (m, sd, mx, mn) = stats(&rets);
+        let ev = self.evaluate(&actor, e, p.discount)?;
+        let (m, sd, mx, mn) = stats(&ev.returns);
         let (em, esd, emx, emn) = stats(&es_returns);
         let n = st.n.max(1) as f64;
         let ns = st.samples.max(1) as f64;
@@ -870,7 +906,7 @@ impl Run {
             sd,
             mx,
             mn,
-            stats(&drets).0,
+            stats(&ev.discounted).0,
             em,
             esd,
             emx,
@@ -894,6 +930,8 @@ impl Run {
             sat as f64,
             ledger.mask_energy_j(),
             ledger.mask_time_s(),
+            ev.returns.len() as f64,
+            ev.steps as f64,
         ])
     }
 
@@ -1025,6 +1063,10 @@ impl Run {
         let (m, sd, mx, mn) = stats(&undisc);
         let ent = trpo.policy.entropy();
         let avg_std = trpo.policy.log_std.iter().map(|l| l.exp()).sum::<f64>() / ad as f64;
+        let us_accepted = us.accepted;
+        let policy = trpo.policy.mean.clone();
+        let eval = self.evaluate(&policy, e, p.discount)?;
+        let (em, esd, _, _) = stats(&eval.returns);
         Ok(vec![
             self.epoch as f64,
             m,
@@ -1042,7 +1084,7 @@ impl Run {
             us.mean_kl_before,
             us.mean_kl,
             us.loss_before - us.loss_after,
-            us.accepted as u8 as f64,
+            us_accepted as u8 as f64,
             us.backtracks as f64,
             action_sum / steps as f64,
             self.env_steps as f64,
@@ -1053,6 +1095,10 @@ impl Run {
             sat as f64,
             ledger.mask_energy_j(),
             ledger.mask_time_s(),
+            em,
+            esd,
+            eval.returns.len() as f64,
+            eval.steps as f64,
         ])
     }
 }
