@@ -112,12 +112,90 @@ pub enum Cmd {
         /// Default 5.
         #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_STREAMS)]
         battery_streams: usize,
-        /// Seed of the studies' own draws: the actor workload and the battery's first stream.
-        /// Default 1.
+        /// Seed of the studies' own draws: the actor workload and the battery's first stream,
+        /// and of the bootstrap intervals. Default 1.
         #[arg(long, default_value_t = 1)]
         study_seed: u64,
+        /// Decide the comparisons under this metric (final:K, auc, auc-half) with one look
+        /// at all finished seeds; a grid with a `decision` uses its own. Needs --delta.
+        #[arg(long, requires = "delta")]
+        metric: Option<String>,
+        /// The equivalence margin ±δ in the metric's units (with --metric).
+        #[arg(long, requires = "metric")]
+        delta: Option<f64>,
+        /// Bootstrap replications of the IQM and probability-of-improvement intervals.
+        #[arg(long, default_value_t = crate::sweep::verdicts::DEFAULT_BOOTSTRAP_REPS)]
+        bootstrap_reps: usize,
+    },
+    /// The pilot analysis: candidate evaluation protocols and metrics replayed on finished
+    /// grids evaluated every epoch, with each one's spread across seeds, seeds needed at δ and
+    /// cost in environment steps (docs/POWER.md).
+    Pilot {
+        /// A finished grid as DIR@AXIS=VALUE[,…][@BY]: its folder, its control, and optionally
+        /// the axis it is faceted by (e.g. runs/fig8@dropout_at=none@env). Repeatable.
+        #[arg(required = true, value_name = "DIR@CONTROL[@BY]")]
+        grids: Vec<String>,
+        /// A candidate protocol: every=K,last=M,episodes=E (repeatable). Default: rllab's
+        /// (every=1) and a set of cheaper ones.
+        #[arg(long)]
+        protocol: Vec<String>,
+        /// A candidate metric: final:K, auc, auc-half (repeatable). Default all three, K = 10.
+        #[arg(long)]
+        metric: Vec<String>,
+        /// The progress.csv column scored. Default AverageReturn.
+        #[arg(long, default_value = "AverageReturn")]
+        column: String,
+        /// δ as a fraction of the control's mean. Default 0.15.
+        #[arg(long, default_value_t = 0.15)]
+        delta_fraction: f64,
+        /// Longest episode, for cost bounds where episode lengths were not recorded. Default 1000.
+        #[arg(long, default_value_t = 1000.0)]
+        max_episode_steps: f64,
+        /// Write pilot.md, pilot.csv, pilot.json here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Seeds per arm for 80% power at δ, from a finished grid: to tell better/worse and to
+    /// show equivalence, per comparison with the control, and the power of the seeds there.
+    Power {
+        dir: PathBuf,
+        /// The metric: final:K, auc, auc-half (default: the grid's decision metric).
+        #[arg(long)]
+        metric: Option<String>,
+        /// The margin δ in the metric's units (default: the grid's decision δ).
+        #[arg(long)]
+        delta: Option<f64>,
+        /// The control setting AXIS=VALUE,… (default: the grid's decision control).
+        #[arg(long, value_name = "AXIS=VALUE,…")]
+        control: Option<String>,
+        /// The progress.csv column (default: the grid's decision column, else AverageReturn).
+        #[arg(long)]
+        column: Option<String>,
+        /// Significance level. Default 0.05.
+        #[arg(long, default_value_t = 0.05)]
+        alpha: f64,
+        /// Target power. Default 0.8.
+        #[arg(long, default_value_t = 0.8)]
+        power: f64,
+        /// Write power.md, power.csv, power.json here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
 }
+
+/// The candidate protocols of `sweep pilot` when none is given.
+const DEFAULT_PROTOCOLS: [&str; 10] = [
+    "every=1",
+    "every=1,steps=1000",
+    "every=2,steps=1000",
+    "every=5",
+    "every=5,steps=1000",
+    "every=5,episodes=2",
+    "every=10",
+    "every=10,steps=1000",
+    "every=10,last=10",
+    "every=10,last=10,steps=1000",
+];
 
 /// A study `sweep report` can add.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -148,6 +226,30 @@ pub fn parse_control(s: &str) -> Result<Vec<(String, String)>> {
                 .ok_or_else(|| Error::bad_input(format!("--control: `{kv}` is not AXIS=VALUE")))
         })
         .collect()
+}
+
+/// What `sweep status` says of a decision grid's looks.
+fn looks_summary(p: &plan::Plan) -> Result<String> {
+    use crate::sweep::looks;
+    let l = looks::read(p)?;
+    let (next, want) = looks::wanted(p, &l)?;
+    let d = p.decision.as_ref().expect("a decision grid");
+    let mut s = format!("looks: {} of {} taken; ", l.looks.len(), d.seeds.looks());
+    s += &match next {
+        Some(k) => format!(
+            "look {k} ({} seeds per open setting) wants {} runs\n",
+            d.seeds.n_at(k),
+            want.iter().filter(|w| **w).count()
+        ),
+        None => "every comparison is decided\n".into(),
+    };
+    for (setting, at) in looks::standing(p, &l)? {
+        s += &match at {
+            Some((v, k)) => format!("  {setting}: {} at look {k}\n", v.name()),
+            None => format!("  {setting}: open\n"),
+        };
+    }
+    Ok(s)
 }
 
 pub fn run(a: &Args) -> Result<()> {
@@ -201,7 +303,7 @@ pub fn run(a: &Args) -> Result<()> {
         Cmd::Status { dir, json } => {
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let st = exec::status(&p);
+            let st = exec::status(&p)?;
             let count = |name: &str| st.iter().filter(|s| s.state.name() == name).count();
             let (ed, et): (usize, usize) = (
                 st.iter().map(|s| s.epochs_done).sum(),
@@ -224,6 +326,9 @@ pub fn run(a: &Args) -> Result<()> {
                     let note = match &s.state {
                         exec::State::Failed { error } => error.lines().next().unwrap_or("").to_string(),
                         exec::State::Running { host, pid } => format!("{host}, pid {pid}"),
+                        exec::State::Pending if s.wanted == Some(false) => {
+                            "not wanted yet (a later look) or not needed (its setting is decided)".into()
+                        }
                         _ => String::new(),
                     };
                     rows.push(vec![
@@ -246,6 +351,9 @@ pub fn run(a: &Args) -> Result<()> {
                     count("pending"),
                     count("failed")
                 );
+                if p.decision.is_some() {
+                    print!("{}", looks_summary(&p)?);
+                }
             }
             Ok(())
         }
@@ -293,6 +401,9 @@ pub fn run(a: &Args) -> Result<()> {
             battery_alpha,
             battery_streams,
             study_seed,
+            metric,
+            delta,
+            bootstrap_reps,
         } => {
             // The studies' arguments are checked before any file is written.
             crate::sweep::pareto::check_args(*forwards, *front_tolerance)?;
@@ -305,50 +416,37 @@ pub fn run(a: &Args) -> Result<()> {
             let out = out.as_ref().map(|o| here.join(o));
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let control = control
+            let mut control = control
                 .as_deref()
                 .map(parse_control)
                 .transpose()?
                 .unwrap_or_default();
-            let out = out.unwrap_or_else(|| abs.join("report"));
-            // The facets: the whole plan, or one sub-plan per value of `--by`.
-            let facets: Vec<(String, plan::Plan)> = match by {
-                None => vec![(String::new(), p.clone())],
-                Some(axis) => {
-                    if !p.axes.contains(axis) || axis == "seed" {
-                        return Err(Error::bad_input(format!(
-                            "--by: `{axis}` is not an axis of this sweep; valid: {}",
-                            p.axes
-                                .iter()
-                                .filter(|a| *a != "seed")
-                                .cloned()
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )));
-                    }
-                    let text = |r: &plan::Run| {
-                        r.assignment
-                            .iter()
-                            .find(|(k, _)| k == axis)
-                            .map(|(_, v)| value_text(v))
-                            .unwrap_or_default()
-                    };
-                    let mut values: Vec<String> = Vec::new();
-                    for r in &p.runs {
-                        if !values.contains(&text(r)) {
-                            values.push(text(r));
-                        }
-                    }
-                    values
-                        .into_iter()
-                        .map(|v| {
-                            let mut sub = p.clone();
-                            sub.runs.retain(|r| text(r) == v);
-                            (format!("{axis}={v}"), sub)
-                        })
-                        .collect()
+            let design = match (&p.decision, metric, delta) {
+                (Some(_), Some(_), _) => {
+                    return Err(Error::bad_input(
+                        "--metric: this grid names its primary metric and δ in its `decision`; drop --metric and --delta",
+                    ));
                 }
+                (Some(d), None, _) => {
+                    if control.is_empty() {
+                        control = d
+                            .control
+                            .iter()
+                            .map(|(k, v)| (k.clone(), value_text(v)))
+                            .collect();
+                    }
+                    Some(d.clone())
+                }
+                (None, Some(m), Some(dl)) => Some(crate::sweep::verdicts::adhoc_design(column, m, *dl)?),
+                _ => None,
             };
+            if design.is_some() && control.is_empty() {
+                return Err(Error::bad_input(
+                    "--metric: deciding needs a control; give --control AXIS=VALUE",
+                ));
+            }
+            let out = out.unwrap_or_else(|| abs.join("report"));
+            let facets = report::facets(&p, by.as_deref())?;
             for (name, sub) in &facets {
                 let (settings, ctrl) = report::plan_settings(sub, &control)
                     .map_err(|e| if name.is_empty() { e } else { e.context(name) })?;
@@ -359,6 +457,17 @@ pub fn run(a: &Args) -> Result<()> {
                     )));
                 }
                 let r = report::analyze(&settings, ctrl, column, *last)?;
+                let decided = match (&design, ctrl) {
+                    (Some(d), Some(c)) => Some(crate::sweep::verdicts::decide(
+                        sub,
+                        &settings,
+                        c,
+                        d,
+                        *bootstrap_reps,
+                        *study_seed,
+                    )?),
+                    _ => None,
+                };
                 let (dest, title) = if name.is_empty() {
                     (out.clone(), format!("sweep {}", p.name))
                 } else {
@@ -371,6 +480,11 @@ pub fn run(a: &Args) -> Result<()> {
                 print!("{}", r.markdown());
                 let mut files =
                     "report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg".to_string();
+                if let Some(d) = &decided {
+                    d.write(&dest, &title)?;
+                    print!("\n{}", d.markdown());
+                    files += ", decision.md, decision.csv, decision.json";
+                }
                 if study.contains(&Study::Pareto) {
                     let f =
                         crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
@@ -386,6 +500,125 @@ pub fn run(a: &Args) -> Result<()> {
                     files += ", tolerance.md, tolerance.csv, tolerance.json, tolerance.svg";
                 }
                 println!("\nwritten to {} ({files})\n", dest.display());
+            }
+            Ok(())
+        }
+        Cmd::Power {
+            dir,
+            metric,
+            delta,
+            control,
+            column,
+            alpha,
+            power,
+            out,
+        } => {
+            let here =
+                std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
+            let out = out.as_ref().map(|o| here.join(o));
+            let abs = plan::enter(dir)?;
+            let p = plan::load(&abs)?;
+            let d = p.decision.as_ref();
+            let missing = |what: &str| {
+                Error::bad_input(format!(
+                    "--{what}: required, since {} has no `decision` to take it from",
+                    dir.display()
+                ))
+            };
+            let metric = match (metric, d) {
+                (Some(m), _) => crate::sweep::metric::Metric::parse(m)?,
+                (None, Some(d)) => d.metric,
+                (None, None) => return Err(missing("metric")),
+            };
+            let delta = delta.or(d.map(|d| d.delta)).ok_or_else(|| missing("delta"))?;
+            let control = match (control, d) {
+                (Some(c), _) => parse_control(c)?,
+                (None, Some(d)) => d
+                    .control
+                    .iter()
+                    .map(|(k, v)| (k.clone(), value_text(v)))
+                    .collect(),
+                (None, None) => return Err(missing("control")),
+            };
+            let column = column
+                .clone()
+                .or(d.map(|d| d.column.clone()))
+                .unwrap_or_else(|| "AverageReturn".into());
+            let (settings, ctrl) = report::plan_settings(&p, &control)?;
+            let ctrl = ctrl.ok_or_else(|| missing("control"))?;
+            let t = crate::sweep::power::plan_seeds(&settings, ctrl, &column, metric, delta, *alpha, *power)?;
+            print!("{}", t.markdown());
+            if let Some(o) = out {
+                crate::report::write_atomic(
+                    &o.join("power.md"),
+                    format!("# Power\n\n{}", t.markdown()).as_bytes(),
+                )?;
+                crate::report::write_atomic(&o.join("power.csv"), t.csv().as_bytes())?;
+                crate::report::write_json(&o.join("power.json"), &t)?;
+            }
+            Ok(())
+        }
+        Cmd::Pilot {
+            grids,
+            protocol,
+            metric,
+            column,
+            delta_fraction,
+            max_episode_steps,
+            out,
+        } => {
+            use crate::sweep::metric::Metric;
+            use crate::sweep::pilot::{self, Protocol, Source};
+            let protocols: Vec<Protocol> = if protocol.is_empty() {
+                DEFAULT_PROTOCOLS
+                    .iter()
+                    .map(|p| Protocol::parse(p))
+                    .collect::<Result<_>>()?
+            } else {
+                protocol
+                    .iter()
+                    .map(|p| Protocol::parse(p))
+                    .collect::<Result<_>>()?
+            };
+            let metrics: Vec<Metric> = if metric.is_empty() {
+                vec![Metric::Final(10), Metric::Auc, Metric::AucHalf]
+            } else {
+                metric.iter().map(|m| Metric::parse(m)).collect::<Result<_>>()?
+            };
+            let mut sources = Vec::new();
+            for g in grids {
+                let mut parts = g.split('@');
+                let dir = PathBuf::from(parts.next().unwrap_or_default());
+                let control = parts.next().ok_or_else(|| {
+                    Error::bad_input(format!("`{g}`: give the control as DIR@AXIS=VALUE[@BY]"))
+                })?;
+                let by = parts.next().map(str::to_string);
+                let plan = plan::load(&dir)?;
+                sources.push(Source {
+                    dir,
+                    plan,
+                    control: parse_control(control)?,
+                    by,
+                });
+            }
+            let r = pilot::analyze(
+                &sources,
+                &protocols,
+                &metrics,
+                column,
+                *delta_fraction,
+                report::ALPHA,
+                report::POWER,
+                *max_episode_steps,
+            )?;
+            print!("{}", r.markdown());
+            if let Some(o) = out {
+                crate::report::write_atomic(
+                    &o.join("pilot.md"),
+                    format!("# Pilot\n\n{}", r.markdown()).as_bytes(),
+                )?;
+                crate::report::write_atomic(&o.join("pilot.csv"), r.csv().as_bytes())?;
+                crate::report::write_json(&o.join("pilot.json"), &r)?;
             }
             Ok(())
         }

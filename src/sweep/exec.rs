@@ -145,8 +145,42 @@ fn run_one(plan: &Plan, r: &Run, opt: &RunOptions, rep: &Reporter) -> Result<Opt
 
 /// Run the runs of `plan` that are not finished, `opt.jobs` at a time. Each run's result is
 /// the same whatever the number of jobs or runners, since every run is deterministic and runs
-/// once.
+/// once. A grid with a `decision` runs look by look ([`super::looks`]): the runs its next look
+/// wants, then the look, then the runs the following look wants, until every comparison is
+/// decided or the last look is taken; the runs no look wants are left pending.
 pub fn run(plan: &Plan, opt: &RunOptions) -> Result<Outcome> {
+    if plan.decision.is_none() {
+        return run_pass(plan, opt, None);
+    }
+    let mut total = Outcome::default();
+    loop {
+        let (_, want) = super::looks::wanted(plan, &super::looks::read(plan)?)?;
+        let out = run_pass(plan, opt, Some(&want))?;
+        let progressed = !out.finished.is_empty();
+        total.finished.extend(out.finished);
+        total.failed.extend(out.failed);
+        total.skipped = out.skipped;
+        let taken = super::looks::take_ready(plan)?;
+        for l in &taken {
+            let decided = l.tested.iter().filter(|t| t.decided.is_some()).count();
+            eprintln!(
+                "look {} taken ({} seeds per setting): {decided} of {} open comparisons decided",
+                l.look,
+                l.n,
+                l.tested.len()
+            );
+        }
+        if taken.is_empty() && !progressed {
+            break;
+        }
+    }
+    total.finished.sort_unstable();
+    total.failed.sort_unstable();
+    Ok(total)
+}
+
+/// One pass over the runs: those not finished (and, for a decision grid, wanted now).
+fn run_pass(plan: &Plan, opt: &RunOptions, wanted: Option<&[bool]>) -> Result<Outcome> {
     if let Some(only) = &opt.only
         && let Some(&bad) = only.iter().find(|&&i| i >= plan.runs.len())
     {
@@ -160,6 +194,9 @@ pub fn run(plan: &Plan, opt: &RunOptions) -> Result<Outcome> {
     let mut out = Outcome::default();
     for r in &plan.runs {
         if opt.only.as_ref().is_some_and(|o| !o.contains(&r.index)) {
+            continue;
+        }
+        if wanted.is_some_and(|w| !w[r.index]) {
             continue;
         }
         match state(&plan.run_dir(r)) {
@@ -220,11 +257,20 @@ pub struct RunStatus {
     pub state: State,
     pub epochs_done: usize,
     pub epochs: usize,
+    /// Decision grids: whether a look wants the run (by now or earlier); a pending run that
+    /// is not wanted waits for a later look, or is not needed since its setting is decided.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wanted: Option<bool>,
 }
 
 /// The state of every run of `plan`.
-pub fn status(plan: &Plan) -> Vec<RunStatus> {
-    plan.runs
+pub fn status(plan: &Plan) -> Result<Vec<RunStatus>> {
+    let wanted = match plan.decision {
+        None => None,
+        Some(_) => Some(super::looks::wanted(plan, &super::looks::read(plan)?)?.1),
+    };
+    Ok(plan
+        .runs
         .iter()
         .map(|r| {
             let dir = plan.run_dir(r);
@@ -234,7 +280,8 @@ pub fn status(plan: &Plan) -> Vec<RunStatus> {
                 state: state(&dir),
                 epochs_done: epochs_done(&dir),
                 epochs: r.config.epochs,
+                wanted: wanted.as_ref().map(|w| w[r.index]),
             }
         })
-        .collect()
+        .collect())
 }

@@ -72,6 +72,166 @@ pub struct Grid {
     /// Assignments to leave out.
     #[serde(default)]
     pub exclude: Vec<Ordered>,
+    /// How the grid's comparisons are decided, and its seeds when they are planned by looks.
+    #[serde(default)]
+    pub decision: Option<Decision>,
+}
+
+/// A grid's decision design (`docs/sweeps.md`, "Decisions"): the primary metric, the
+/// control, the equivalence margin, and the seeds, taken in looks. Fixed in the grid file
+/// before any run, so that no choice is made after seeing which way it turns the answer.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Decision {
+    /// The progress.csv column the metric scores. Default `AverageReturn`.
+    #[serde(default = "default_column")]
+    pub column: String,
+    /// The primary metric (`final:K`, `auc`, `auc-half`); the verdicts come from it.
+    pub metric: super::metric::Metric,
+    /// The control setting, as axis values (every other setting is compared with it).
+    pub control: serde_json::Map<String, Value>,
+    /// The equivalence margin ±δ, in the metric's units (> 0).
+    pub delta: f64,
+    /// The family-wise significance level over all the grid's tests. Default 0.05.
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// The power the seeds were planned for (reported beside each verdict). Default 0.8.
+    #[serde(default = "default_power")]
+    pub power: f64,
+    /// The seeds, planned by looks.
+    pub seeds: Seeds,
+}
+
+/// Seeds taken in looks: n0 per setting first, then `step` more per setting still undecided,
+/// up to `n_max`. The seeds are first, first + 1, …, first + n_max − 1 (the grid has no
+/// `seed` axis of its own); a look k (from 0) holds n0 + k·step of them (n_max at most).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seeds {
+    /// The first seed.
+    pub first: u64,
+    /// Seeds per setting at the first look (≥ 2).
+    pub n0: usize,
+    /// Seeds added per look (≥ 1; ignored when n0 = n_max).
+    #[serde(default = "default_step")]
+    pub step: usize,
+    /// Seeds per setting at most (≥ n0).
+    pub n_max: usize,
+    /// The α-spending function of the looks: `obrien-fleming` or `pocock` (Lan–DeMets).
+    /// Required when n0 < n_max.
+    #[serde(default)]
+    pub spending: Option<String>,
+}
+
+/// The α-spending functions a grid may name (Lan–DeMets; `sequential::Spending`).
+pub const SPENDING: [&str; 2] = ["obrien-fleming", "pocock"];
+
+/// Most seeds a decision may plan per setting.
+pub const MAX_SEEDS: usize = 10_000;
+
+fn default_column() -> String {
+    "AverageReturn".into()
+}
+fn default_alpha() -> f64 {
+    0.05
+}
+fn default_power() -> f64 {
+    0.8
+}
+fn default_step() -> usize {
+    1
+}
+
+impl Seeds {
+    /// The number of looks.
+    pub fn looks(&self) -> usize {
+        if self.n_max <= self.n0 {
+            1
+        } else {
+            1 + (self.n_max - self.n0).div_ceil(self.step.max(1))
+        }
+    }
+
+    /// Seeds per setting at look `k` (from 0).
+    pub fn n_at(&self, k: usize) -> usize {
+        (self.n0 + k * self.step).min(self.n_max)
+    }
+
+    /// The look (from 0) whose seeds include the seed of rank `r` (0 = `first`).
+    pub fn look_of(&self, r: usize) -> usize {
+        if r < self.n0 {
+            0
+        } else {
+            1 + (r - self.n0) / self.step.max(1)
+        }
+    }
+
+    /// The seeds, in order.
+    pub fn values(&self) -> Vec<u64> {
+        (0..self.n_max as u64)
+            .map(|i| self.first.wrapping_add(i))
+            .collect()
+    }
+}
+
+impl Decision {
+    /// Check the ranges; errors name the field as `decision.<field>` in `origin`.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        let ctx = |e: Error| e.context(origin.to_string());
+        if !(self.delta.is_finite() && self.delta > 0.0) {
+            return Err(ctx(Error::out_of_range(
+                "decision.delta",
+                self.delta,
+                "> 0, finite",
+            )));
+        }
+        if !(self.alpha > 0.0 && self.alpha < 0.5) {
+            return Err(ctx(Error::out_of_range("decision.alpha", self.alpha, "(0, 0.5)")));
+        }
+        if !(self.power > 0.0 && self.power < 1.0) {
+            return Err(ctx(Error::out_of_range("decision.power", self.power, "(0, 1)")));
+        }
+        if self.control.is_empty() {
+            return Err(ctx(Error::bad_input(
+                "field `decision.control`: empty; name the control's axis values, e.g. {\"keep\": 1}",
+            )));
+        }
+        let s = &self.seeds;
+        if s.n0 < 2 || s.n0 > MAX_SEEDS {
+            return Err(ctx(Error::out_of_range(
+                "decision.seeds.n0",
+                s.n0,
+                &format!("[2, {MAX_SEEDS}]"),
+            )));
+        }
+        if s.n_max < s.n0 || s.n_max > MAX_SEEDS {
+            return Err(ctx(Error::out_of_range(
+                "decision.seeds.n_max",
+                s.n_max,
+                &format!("[n0 = {}, {MAX_SEEDS}]", s.n0),
+            )));
+        }
+        if s.n_max > s.n0 {
+            if s.step == 0 {
+                return Err(ctx(Error::out_of_range("decision.seeds.step", 0, ">= 1")));
+            }
+            match &s.spending {
+                None => {
+                    return Err(ctx(Error::bad_input(
+                        "field `decision.seeds.spending`: missing; with n0 < n_max the looks need an α-spending function; valid: obrien-fleming, pocock",
+                    )));
+                }
+                Some(f) if !SPENDING.contains(&f.as_str()) => {
+                    return Err(ctx(Error::bad_input(format!(
+                        "field `decision.seeds.spending`: `{f}` is not known; valid: {}",
+                        SPENDING.join(", ")
+                    ))));
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(())
+    }
 }
 
 /// One run of a grid.
@@ -102,12 +262,34 @@ pub fn parse(text: &str, origin: &str) -> Result<Grid> {
             g.name
         )));
     }
-    if g.axes.0.is_empty() {
+    if let Some(d) = &g.decision {
+        d.validate(origin)?;
+        if g.axes.0.iter().any(|(k, _)| k == "seed") {
+            return Err(Error::bad_input(format!(
+                "{origin}: axis `seed`: a grid with `decision` takes its seeds from `decision.seeds`; remove the axis"
+            )));
+        }
+    } else if g.axes.0.is_empty() {
         return Err(Error::bad_input(format!(
             "{origin}: field `axes`: no axis; give at least one, e.g. \"seed\": [1, 2, 3]"
         )));
     }
     Ok(g)
+}
+
+impl Grid {
+    /// The axes the runs are the product of: the file's, and with a `decision`, the seeds
+    /// it plans as a last axis `seed`.
+    pub fn effective_axes(&self) -> Ordered {
+        let mut a = self.axes.clone();
+        if let Some(d) = &self.decision {
+            a.0.push((
+                "seed".into(),
+                Value::Array(d.seeds.values().into_iter().map(Value::from).collect()),
+            ));
+        }
+        a
+    }
 }
 
 /// Whether `path` (dotted) names a settings key.
@@ -218,8 +400,9 @@ pub fn expand(grid: &Grid, origin: &str) -> Result<Vec<PlannedRun>> {
     let base_origin = format!("{origin}: `base`");
     // The base alone must resolve (unknown keys, types, ranges).
     TrainConfig::resolve(Some((&base_text, &base_origin)), &[])?;
+    let all_axes = grid.effective_axes();
     let mut total: usize = 1;
-    for (k, vals) in &grid.axes.0 {
+    for (k, vals) in &all_axes.0 {
         if !key_exists(&defaults, k) {
             return Err(Error::bad_input(format!(
                 "{origin}: axis `{k}`: not a settings key; valid: the keys of `psoc train --config` (dotted for nested ones, e.g. ddpg.batch_size)"
@@ -256,8 +439,7 @@ pub fn expand(grid: &Grid, origin: &str) -> Result<Vec<PlannedRun>> {
             }
         }
     }
-    let axes: Vec<(&String, &Vec<Value>)> = grid
-        .axes
+    let axes: Vec<(&String, &Vec<Value>)> = all_axes
         .0
         .iter()
         .map(|(k, v)| (k, v.as_array().expect("checked above")))
@@ -326,7 +508,46 @@ pub fn expand(grid: &Grid, origin: &str) -> Result<Vec<PlannedRun>> {
     if out.is_empty() {
         return Err(Error::bad_input(format!("{origin}: every run is excluded")));
     }
+    if let Some(d) = &grid.decision {
+        check_control(d, &out, origin)?;
+    }
     Ok(out)
+}
+
+/// The decision's control must name axes and match the runs of exactly one setting.
+fn check_control(d: &Decision, runs: &[PlannedRun], origin: &str) -> Result<()> {
+    let mut hits: Vec<String> = Vec::new();
+    for r in runs {
+        let matches = d.control.iter().all(|(k, v)| {
+            r.assignment
+                .iter()
+                .any(|(a, x)| a == k && a != "seed" && json_eq(x, v))
+        });
+        if matches {
+            let label = assignment_text(
+                &r.assignment
+                    .iter()
+                    .filter(|(k, _)| k != "seed")
+                    .cloned()
+                    .collect::<Vec<_>>(),
+            );
+            if !hits.contains(&label) {
+                hits.push(label);
+            }
+        }
+    }
+    let spec = Value::Object(d.control.clone());
+    match hits.len() {
+        1 => Ok(()),
+        0 => Err(Error::bad_input(format!(
+            "{origin}: field `decision.control`: {spec} matches no setting; name axis values of one setting"
+        ))),
+        _ => Err(Error::bad_input(format!(
+            "{origin}: field `decision.control`: {spec} matches {} settings ({}); name more axes",
+            hits.len(),
+            hits.join("; ")
+        ))),
+    }
 }
 
 #[cfg(test)]
@@ -373,6 +594,107 @@ mod tests {
             (grid(r#"{"env": ["Walker"]}"#, ""), "Walker"),
             (grid(r#"{"seed": [1]}"#, r#", "extra": 1"#), "extra"),
             (grid(r#"{"masks": ["hw:/nonexistent.json"]}"#, ""), "nonexistent"),
+        ];
+        for (text, want) in cases {
+            let Err(e) = runs(&text) else {
+                panic!("{text} should fail")
+            };
+            assert_eq!(e.exit_code(), 2, "{e}");
+            assert!(e.message.contains(want), "`{want}` not in: {e}");
+        }
+    }
+
+    fn decision(seeds: &str, extra: &str) -> String {
+        grid_with(
+            r#"{"env": "Pendulum-v1", "dropout_at": "input"}"#,
+            r#"{"keep": [0.8, 1.0]}"#,
+            &format!(
+                r#", "decision": {{"metric": "auc", "control": {{"keep": 1}}, "delta": 10, "seeds": {seeds}{extra}}}"#
+            ),
+        )
+    }
+
+    #[test]
+    fn a_decision_plans_its_seeds_by_looks() {
+        let r = runs(&decision(
+            r#"{"first": 101, "n0": 3, "step": 2, "n_max": 6, "spending": "obrien-fleming"}"#,
+            "",
+        ))
+        .unwrap();
+        let got: Vec<(f64, u64)> = r.iter().map(|p| (p.config.keep, p.config.seed)).collect();
+        assert_eq!(got.len(), 12);
+        assert_eq!(
+            got[..6].iter().map(|x| x.1).collect::<Vec<_>>(),
+            vec![101, 102, 103, 104, 105, 106]
+        );
+        let g = parse(
+            &decision(
+                r#"{"first": 101, "n0": 3, "step": 2, "n_max": 6, "spending": "pocock"}"#,
+                "",
+            ),
+            "g",
+        )
+        .unwrap();
+        let s = &g.decision.unwrap().seeds;
+        // Looks at 3, 5, 6 seeds; ranks 0-2 in look 0, 3-4 in look 1, 5 in look 2.
+        assert_eq!(s.looks(), 3);
+        assert_eq!((s.n_at(0), s.n_at(1), s.n_at(2)), (3, 5, 6));
+        assert_eq!(
+            (0..6).map(|r| s.look_of(r)).collect::<Vec<_>>(),
+            vec![0, 0, 0, 1, 1, 2]
+        );
+    }
+
+    #[test]
+    fn bad_decisions_name_the_field() {
+        let ok = r#"{"first": 1, "n0": 3, "step": 2, "n_max": 6, "spending": "pocock"}"#;
+        let cases = [
+            (
+                grid_with(
+                    r#"{"env": "Pendulum-v1"}"#,
+                    r#"{"keep": [1.0]}"#,
+                    r#", "decision": {"control": {"keep": 1}, "delta": 10, "seeds": {"first": 1, "n0": 3, "n_max": 3}}"#,
+                ),
+                "metric",
+            ),
+            (
+                decision(ok, "").replace(r#""delta": 10"#, r#""delta": 0"#),
+                "decision.delta",
+            ),
+            (
+                decision(ok, "").replace(r#""delta": 10"#, r#""delta": -3"#),
+                "decision.delta",
+            ),
+            (
+                decision(
+                    r#"{"first": 1, "n0": 6, "step": 2, "n_max": 4, "spending": "pocock"}"#,
+                    "",
+                ),
+                "decision.seeds.n_max",
+            ),
+            (
+                decision(
+                    r#"{"first": 1, "n0": 3, "step": 2, "n_max": 6, "spending": "haybittle"}"#,
+                    "",
+                ),
+                "haybittle",
+            ),
+            (
+                decision(r#"{"first": 1, "n0": 3, "step": 2, "n_max": 6}"#, ""),
+                "spending",
+            ),
+            (
+                decision(ok, "").replace(r#"{"keep": 1}"#, r#"{"keep": 0.5}"#),
+                "matches no setting",
+            ),
+            (
+                decision(ok, "").replace(r#""metric": "auc""#, r#""metric": "median""#),
+                "median",
+            ),
+            (
+                decision(ok, "").replace(r#""keep": [0.8, 1.0]"#, r#""keep": [0.8, 1.0], "seed": [1]"#),
+                "axis `seed`",
+            ),
         ];
         for (text, want) in cases {
             let Err(e) = runs(&text) else {

@@ -7,9 +7,16 @@
 //! * [`exec`]: running the unfinished runs and reading each run's state;
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
+//! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
+//! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
+//! * [`pilot`]: candidate evaluation protocols and metrics replayed on finished grids;
 //! * [`stats`]: Student-t intervals, Welch's test, Holm's correction, detectable differences;
+//! * [`sequential`]: group-sequential seeds: α-spending boundaries, Holm across a family of them;
+//! * [`power`]: seeds per arm for a decision at δ, and the power of the seeds a grid has;
 //! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
 //! * [`pareto`]: the reward–energy front of a report's settings (issue 14, study 1);
+//! * [`verdicts`]: the decision report: every metric, IQM and probability of improvement with
+//!   bootstrap intervals, TOST, and each comparison's verdict;
 //! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level (studies 2, 4).
 //!
 //! Offers the CLI `psoc sweep plan|run|status|slurm|report`, and the report code behind
@@ -19,10 +26,16 @@
 pub mod exec;
 pub mod grid;
 pub mod lock;
+pub mod looks;
+pub mod metric;
 pub mod pareto;
+pub mod pilot;
 pub mod plan;
+pub mod power;
 pub mod recorded;
 pub mod report;
+pub mod sequential;
 pub mod slurm;
 pub mod stats;
 pub mod tolerance;
+pub mod verdicts;

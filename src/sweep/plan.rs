@@ -40,6 +40,10 @@ pub struct Plan {
     /// Folder that relative paths in the settings (hw:, trace:, hw) are relative to.
     pub base_dir: PathBuf,
     pub runs: Vec<Run>,
+    /// The grid's decision design, when it has one (its seeds are taken in looks).
+    pub decision: Option<grid::Decision>,
+    /// SHA-256 of the grid file as planned.
+    pub grid_sha256: String,
 }
 
 impl Plan {
@@ -115,7 +119,7 @@ pub fn plan(grid_path: &Path, dir: &Path) -> Result<Planned> {
         "grid_file": grid_path.display().to_string(),
         "grid_sha256": sha,
         "grid": grid_value,
-        "axes": g.axes.0.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
+        "axes": g.effective_axes().0.iter().map(|(k, _)| k.clone()).collect::<Vec<_>>(),
         "base_dir": base_dir.display().to_string(),
         "runs": n,
     });
@@ -129,7 +133,7 @@ fn runs_csv(g: &grid::Grid, runs: &[PlannedRun], n: usize) -> Result<Vec<u8>> {
         .from_writer(Vec::new());
     let err = |e: csv::Error| Error::internal(format!("runs.csv: {e}"));
     let mut header = vec!["index".to_string(), "folder".to_string()];
-    header.extend(g.axes.0.iter().map(|(k, _)| k.clone()));
+    header.extend(g.effective_axes().0.iter().map(|(k, _)| k.clone()));
     w.write_record(&header).map_err(err)?;
     for r in runs {
         let mut rec = vec![r.index.to_string(), folder_of(r.index, n)];
@@ -256,11 +260,30 @@ pub fn load(dir: &Path) -> Result<Plan> {
             runs.len()
         )));
     }
+    let decision = match doc["grid"].get("decision") {
+        None | Some(Value::Null) => None,
+        Some(d) => Some(
+            serde_json::from_value::<grid::Decision>(d.clone())
+                .map_err(|e| Error::bad_input(format!("{}: field `grid.decision`: {e}", sj.display())))?,
+        ),
+    };
+    if let Some(d) = &decision {
+        d.validate(&sj.display().to_string())?;
+        if !axes.iter().any(|a| a == "seed") {
+            return Err(bad("axes"));
+        }
+    }
+    let grid_sha256 = doc["grid_sha256"]
+        .as_str()
+        .ok_or_else(|| bad("grid_sha256"))?
+        .to_string();
     Ok(Plan {
         dir: dir.to_path_buf(),
         name,
         axes,
         base_dir,
         runs,
+        decision,
+        grid_sha256,
     })
 }

@@ -221,6 +221,16 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
     })
 }
 
+/// The label of the setting a run belongs to: its axis values but the seed, `k=v, …`.
+pub fn setting_label(assignment: &[(String, serde_json::Value)]) -> String {
+    assignment
+        .iter()
+        .filter(|(k, _)| k != "seed")
+        .map(|(k, v)| format!("{k}={}", value_text(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The settings of a plan: its runs grouped by every axis value but the seed, in plan order,
 /// finished runs only; and the index of the control setting, the one whose axis values match
 /// every `AXIS=VALUE` of `control`.
@@ -256,10 +266,7 @@ pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<S
                 let label = if key.is_empty() {
                     plan.name.clone()
                 } else {
-                    key.iter()
-                        .map(|(k, v)| format!("{k}={}", value_text(v)))
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    setting_label(&r.assignment)
                 };
                 keys.push(key);
                 settings.push(Setting {
@@ -317,6 +324,46 @@ pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<S
     };
     settings.retain(|s| !s.runs.is_empty() || s.unfinished > 0);
     Ok((settings, control))
+}
+
+/// The facets of a plan: the whole plan (named ""), or with `by`, one sub-plan per value of
+/// that axis (named `AXIS=VALUE`), in the order the values first appear.
+pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
+    let Some(axis) = by else {
+        return Ok(vec![(String::new(), plan.clone())]);
+    };
+    if !plan.axes.iter().any(|a| a == axis) || axis == "seed" {
+        return Err(Error::bad_input(format!(
+            "--by: `{axis}` is not an axis of this sweep; valid: {}",
+            plan.axes
+                .iter()
+                .filter(|a| *a != "seed")
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    let text = |r: &super::plan::Run| {
+        r.assignment
+            .iter()
+            .find(|(k, _)| k == axis)
+            .map(|(_, v)| value_text(v))
+            .unwrap_or_default()
+    };
+    let mut values: Vec<String> = Vec::new();
+    for r in &plan.runs {
+        if !values.contains(&text(r)) {
+            values.push(text(r));
+        }
+    }
+    Ok(values
+        .into_iter()
+        .map(|v| {
+            let mut sub = plan.clone();
+            sub.runs.retain(|r| text(r) == v);
+            (format!("{axis}={v}"), sub)
+        })
+        .collect())
 }
 
 fn num(v: f64, digits: usize) -> String {

@@ -83,10 +83,20 @@ pub fn write_script(plan: &Plan, opt: &SlurmOptions, exe: &Path) -> Result<Optio
             )));
         }
     }
+    // A decision grid: take the looks whose runs are done, then only the runs the next look
+    // wants (submit again after the array, for the look after it).
+    let wanted = match plan.decision {
+        None => None,
+        Some(_) => {
+            super::looks::take_ready(plan)?;
+            Some(super::looks::wanted(plan, &super::looks::read(plan)?)?.1)
+        }
+    };
     let todo: Vec<usize> = plan
         .runs
         .iter()
         .filter(|r| state(&plan.run_dir(r)) != State::Done)
+        .filter(|r| wanted.as_ref().is_none_or(|w| w[r.index]))
         .map(|r| r.index)
         .collect();
     if todo.is_empty() {

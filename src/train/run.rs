@@ -189,6 +189,7 @@ impl Reporter {
 pub struct RunSummary {
     pub epochs: usize,
     pub env_steps: u64,
+    /// The last finite `AverageReturn` (DDPG: the last evaluation's).
     pub final_return: f64,
 }
 
@@ -702,7 +703,11 @@ impl Run {
             let cols = columns(self.cfg.algo);
             let wi = cols.iter().position(|c| *c == "WallSeconds").unwrap();
             row[wi] = self.wall_s;
-            last_ret = row[cols.iter().position(|c| *c == "AverageReturn").unwrap()];
+            // Epochs without an evaluation leave DDPG's AverageReturn NaN: report the last one.
+            let ret = row[cols.iter().position(|c| *c == "AverageReturn").unwrap()];
+            if ret.is_finite() || last_ret.is_nan() {
+                last_ret = ret;
+            }
             self.epoch += 1;
             self.progress.push(&row)?;
             if let Some(h) = self.host_epoch.take() {

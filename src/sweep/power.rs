@@ -1,0 +1,188 @@
+//! Seeds planned by power (`psoc sweep power`): from a finished grid, for each comparison with
+//! the control under a metric, the power of the seeds it has and the seeds per arm it would
+//! need for 80% power to tell a difference of δ (better / worse) and to show equivalence within
+//! ±δ when the true difference is 0 — at the level α and at α/h (h = the family's hypotheses,
+//! Holm's first step, what a decision grid of this shape has to plan for).
+//!
+//! The spread is the pooled standard deviation of the setting's and the control's scores
+//! (equal n, common σ: the assumption of the noncentral-t power of [`super::stats`]).
+
+use super::looks::run_score;
+use super::metric::Metric;
+use super::report::Setting;
+use super::stats::{self, mean_sd};
+use crate::error::{Error, Result};
+use crate::report::{csv_line, csv_num};
+use serde::Serialize;
+
+/// The most seeds per arm `sweep power` looks for.
+pub const N_CAP: usize = 100_000;
+
+/// One comparison's row.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub setting: String,
+    pub n: usize,
+    pub n_control: usize,
+    pub diff: f64,
+    pub pooled_sd: f64,
+    /// Power of the seeds at hand (the smaller n) at level α.
+    pub power_superiority_now: f64,
+    pub power_equivalence_now: f64,
+    /// Seeds per arm for the target power at level α, and at α/h.
+    pub n_superiority: Option<usize>,
+    pub n_equivalence: Option<usize>,
+    pub n_superiority_family: Option<usize>,
+    pub n_equivalence_family: Option<usize>,
+}
+
+/// The table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Power {
+    pub column: String,
+    pub metric: String,
+    pub delta: f64,
+    pub alpha: f64,
+    pub power: f64,
+    /// Hypotheses in the family (two per comparison).
+    pub hypotheses: usize,
+    pub rows: Vec<Row>,
+}
+
+/// Plan the seeds of every comparison of `settings` with `control`.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_seeds(
+    settings: &[Setting],
+    control: usize,
+    column: &str,
+    metric: Metric,
+    delta: f64,
+    alpha: f64,
+    power: f64,
+) -> Result<Power> {
+    if !(delta.is_finite() && delta > 0.0) {
+        return Err(Error::out_of_range("--delta", delta, "> 0, finite"));
+    }
+    if !(alpha > 0.0 && alpha < 0.5) {
+        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5)"));
+    }
+    if !(power > 0.0 && power < 1.0) {
+        return Err(Error::out_of_range("--power", power, "(0, 1)"));
+    }
+    let scores: Vec<Vec<f64>> = settings
+        .iter()
+        .map(|s| {
+            s.runs
+                .iter()
+                .map(|d| run_score(d, column, metric))
+                .collect::<Result<Vec<f64>>>()
+        })
+        .collect::<Result<_>>()?;
+    let comparisons: Vec<usize> = (0..settings.len()).filter(|&i| i != control).collect();
+    let h = 2 * comparisons.len();
+    let fam = alpha / h.max(1) as f64;
+    let rows = comparisons
+        .iter()
+        .map(|&i| {
+            let (ma, sa, na) = mean_sd(&scores[i]);
+            let (mb, sb, nb) = mean_sd(&scores[control]);
+            let sd = ((sa * sa + sb * sb) / 2.0).sqrt();
+            let n = na.min(nb);
+            Row {
+                setting: settings[i].label.clone(),
+                n: na,
+                n_control: nb,
+                diff: ma - mb,
+                pooled_sd: sd,
+                power_superiority_now: stats::power_superiority(sd, n, delta, alpha),
+                power_equivalence_now: stats::power_equivalence(sd, n, delta, 0.0, alpha),
+                n_superiority: stats::n_for_superiority(sd, delta, alpha, power, N_CAP),
+                n_equivalence: stats::n_for_equivalence(sd, delta, alpha, power, N_CAP),
+                n_superiority_family: stats::n_for_superiority(sd, delta, fam, power, N_CAP),
+                n_equivalence_family: stats::n_for_equivalence(sd, delta, fam, power, N_CAP),
+            }
+        })
+        .collect();
+    Ok(Power {
+        column: column.to_string(),
+        metric: metric.to_string(),
+        delta,
+        alpha,
+        power,
+        hypotheses: h,
+        rows,
+    })
+}
+
+impl Power {
+    /// The Markdown table.
+    pub fn markdown(&self) -> String {
+        let mut s = format!(
+            "Seeds per arm for {:.0}% power at δ = {} in `{}` of `{}`: to tell a difference of δ (two-sided) and \
+             to show equivalence within ±δ (TOST, true difference 0), at α = {} and at α/{} (the family of {} \
+             hypotheses, Holm's first step); and the power of the seeds at hand at α.\n\n",
+            self.power * 100.0,
+            self.delta,
+            self.metric,
+            self.column,
+            self.alpha,
+            self.hypotheses,
+            self.hypotheses
+        );
+        s += "| setting | n (control) | Δ | pooled sd | power now (better/worse, equivalent) | n better/worse (α, family) | n equivalent (α, family) |\n";
+        s += "|---|---|---|---|---|---|---|\n";
+        let n = |x: Option<usize>| x.map_or(format!("> {N_CAP}"), |v| v.to_string());
+        for r in &self.rows {
+            s += &format!(
+                "| {} | {} ({}) | {:.1} | {:.1} | {:.2}, {:.2} | {}, {} | {}, {} |\n",
+                r.setting,
+                r.n,
+                r.n_control,
+                r.diff,
+                r.pooled_sd,
+                r.power_superiority_now,
+                r.power_equivalence_now,
+                n(r.n_superiority),
+                n(r.n_superiority_family),
+                n(r.n_equivalence),
+                n(r.n_equivalence_family)
+            );
+        }
+        s
+    }
+
+    /// The CSV twin.
+    pub fn csv(&self) -> String {
+        let mut s = csv_line(&[
+            "setting",
+            "n",
+            "n_control",
+            "diff_vs_control",
+            "pooled_sd",
+            "power_superiority_now",
+            "power_equivalence_now",
+            "n_superiority",
+            "n_equivalence",
+            "n_superiority_family",
+            "n_equivalence_family",
+        ]);
+        let o = |x: f64| csv_num(Some(x).filter(|v| !v.is_nan()));
+        let n = |x: Option<usize>| x.map_or(String::new(), |v| v.to_string());
+        for r in &self.rows {
+            s += &csv_line(&[
+                r.setting.clone(),
+                r.n.to_string(),
+                r.n_control.to_string(),
+                o(r.diff),
+                o(r.pooled_sd),
+                o(r.power_superiority_now),
+                o(r.power_equivalence_now),
+                n(r.n_superiority),
+                n(r.n_equivalence),
+                n(r.n_superiority_family),
+                n(r.n_equivalence_family),
+            ]);
+        }
+        s
+    }
+}
