@@ -721,37 +721,88 @@ pub fn power_equivalence(sd: f64, n: usize, delta: f64, true_diff: f64, alpha: f
     ChiScale::new(df).expect(&band, delta / (k * c)).clamp(0.0, 1.0)
 }
 
-/// The smallest n in [2, n_cap] with power(n) ≥ `target`, by bisection (the powers here grow
-/// with n); None when n_cap < 2, `target` is not in (0, 1) or power(n_cap) falls short or is NaN.
-fn smallest_n(n_cap: usize, target: f64, power: impl Fn(usize) -> f64) -> Option<usize> {
+/// The smallest n in [2, n_cap] with power(n) ≥ `target` (the powers here grow with n); None
+/// when n_cap < 2, `target` is not in (0, 1) or power(n_cap) falls short or is NaN. The search
+/// gallops from `guess` (the normal approximation, which the t-based n exceeds by a few at
+/// most) to a bracket and bisects it, so it costs a handful of power evaluations instead of
+/// the ~log₂(n_cap) of a bisection over [2, n_cap] — what keeps `sweep power` fast.
+fn smallest_n(n_cap: usize, target: f64, guess: f64, power: impl Fn(usize) -> f64) -> Option<usize> {
     if n_cap < 2 || !(target > 0.0 && target < 1.0) {
         return None;
     }
-    let most = power(n_cap);
-    if most.is_nan() || most < target {
-        return None;
-    }
-    // Invariant: power(hi) ≥ target; lo = 1 stands for "too few" (never evaluated).
-    let (mut lo, mut hi) = (1usize, n_cap);
+    let ok = |n: usize| power(n) >= target;
+    let g = if guess.is_finite() {
+        (guess.ceil().max(2.0) as usize).min(n_cap)
+    } else {
+        n_cap
+    };
+    // A bracket: lo fails (or is 1, "too few", never evaluated), hi passes.
+    let (mut lo, mut hi) = if ok(g) {
+        let (mut hi, mut step) = (g, 1usize);
+        loop {
+            if hi <= 2 {
+                break (1, hi);
+            }
+            let c = hi.saturating_sub(step).max(2);
+            if ok(c) {
+                hi = c;
+                step *= 2;
+            } else {
+                break (c, hi);
+            }
+        }
+    } else {
+        let (mut lo, mut step) = (g, 1usize);
+        loop {
+            if lo >= n_cap {
+                return None;
+            }
+            let c = (lo + step).min(n_cap);
+            if ok(c) {
+                break (lo, c);
+            }
+            lo = c;
+            step *= 2;
+        }
+    };
     while hi - lo > 1 {
         let mid = lo + (hi - lo) / 2;
-        if power(mid) >= target { hi = mid } else { lo = mid }
+        if ok(mid) { hi = mid } else { lo = mid }
     }
     Some(hi)
+}
+
+/// The normal approximation of the per-arm n: 2(z_a + z_b)²(sd/d)².
+fn normal_n(sd: f64, d: f64, za: f64, zb: f64) -> f64 {
+    2.0 * (za + zb) * (za + zb) * (sd / d) * (sd / d)
 }
 
 /// The smallest per-arm n ≥ 2 at which [`power_superiority`]`(sd, n, diff, alpha)` reaches
 /// `power`; None beyond `n_cap` or for unusable arguments. ⌈statsmodels'
 /// `TTestIndPower().solve_power(effect_size=diff/sd, alpha=alpha, power=power)`⌉.
 pub fn n_for_superiority(sd: f64, diff: f64, alpha: f64, power: f64, n_cap: usize) -> Option<usize> {
-    smallest_n(n_cap, power, |n| power_superiority(sd, n, diff, alpha))
+    let guess = normal_n(
+        sd,
+        diff,
+        crate::physics::phi_inv(1.0 - alpha / 2.0),
+        crate::physics::phi_inv(power),
+    );
+    smallest_n(n_cap, power, guess, |n| power_superiority(sd, n, diff, alpha))
 }
 
 /// The smallest per-arm n ≥ 2 at which TOST within ±δ at level α reaches `power` when the
 /// true difference is 0 ([`power_equivalence`]`(sd, n, delta, 0, alpha)`); None beyond `n_cap`
 /// or for unusable arguments. For a family of m hypotheses under Holm, plan with α/m.
 pub fn n_for_equivalence(sd: f64, delta: f64, alpha: f64, power: f64, n_cap: usize) -> Option<usize> {
-    smallest_n(n_cap, power, |n| power_equivalence(sd, n, delta, 0.0, alpha))
+    let guess = normal_n(
+        sd,
+        delta,
+        crate::physics::phi_inv(1.0 - alpha),
+        crate::physics::phi_inv((1.0 + power) / 2.0),
+    );
+    smallest_n(n_cap, power, guess, |n| {
+        power_equivalence(sd, n, delta, 0.0, alpha)
+    })
 }
 
 #[cfg(test)]
