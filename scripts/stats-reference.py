@@ -29,7 +29,9 @@ What each block is checked against:
     test also checks it by Monte Carlo);
   * group-sequential boundaries: Lan-DeMets spending, solved look by look with scipy's
     multivariate normal CDF (Genz) of the z-statistics, corr(Z_j, Z_k) = sqrt(t_j / t_k) -- an
-    implementation independent of the recursive integration in sequential.rs.
+    implementation independent of the recursive integration in sequential.rs. Genz's
+    algorithm is randomized quasi-Monte Carlo: the z-bounds vary by up to about 1e-5 from run to
+    run (the Rust test allows 2e-5); everything else prints the same numbers every run.
 """
 
 import argparse

@@ -8,70 +8,13 @@
 
 use super::lock::{self, Attempt, Owner};
 use super::plan::{Plan, Run};
+pub use super::state::{DONE_FILE, FAILED_FILE, State, epochs_done, state};
 use crate::error::{Error, Result};
 use crate::report::write_json;
 use crate::train::{self, Reporter};
 use serde::Serialize;
 use serde_json::json;
-use std::path::Path;
 use std::sync::Mutex;
-
-/// Marker of a finished run.
-pub const DONE_FILE: &str = "done.json";
-/// Marker of a failed run (its error).
-pub const FAILED_FILE: &str = "failed.json";
-
-/// What the files of a run folder say.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "state", rename_all = "lowercase")]
-pub enum State {
-    Pending,
-    Running { host: String, pid: u32 },
-    Done,
-    Failed { error: String },
-}
-
-impl State {
-    /// `pending`, `running`, `done` or `failed`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            State::Pending => "pending",
-            State::Running { .. } => "running",
-            State::Done => "done",
-            State::Failed { .. } => "failed",
-        }
-    }
-}
-
-/// Epochs in a run folder's progress.csv (0 when it has none).
-pub fn epochs_done(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("progress.csv"))
-        .map(|t| t.lines().count().saturating_sub(1))
-        .unwrap_or(0)
-}
-
-/// The state of the run in folder `dir`.
-pub fn state(dir: &Path) -> State {
-    if dir.join(DONE_FILE).exists() {
-        return State::Done;
-    }
-    if let Some(Some(o)) = lock::owner(&dir.join(lock::LOCK_FILE))
-        && o.alive()
-    {
-        return State::Running {
-            host: o.host,
-            pid: o.pid,
-        };
-    }
-    if let Ok(t) = std::fs::read_to_string(dir.join(FAILED_FILE)) {
-        let error = serde_json::from_str::<serde_json::Value>(&t)
-            .ok()
-            .and_then(|v| v["error"].as_str().map(String::from))
-            .unwrap_or_else(|| "(unreadable failed.json)".into());
-        return State::Failed { error };
-    }
-    State::Pending
-}
 
 /// Options of `psoc sweep run`.
 #[derive(Debug, Clone)]

@@ -20,7 +20,7 @@
 use super::grid::{Decision, json_eq};
 use super::metric::{Metric, evaluations};
 use super::plan::Plan;
-use super::report::setting_label;
+use super::plan::setting_label;
 use super::sequential::{Family, Kind, Spending};
 use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
@@ -260,7 +260,7 @@ fn scores(plan: &Plan, ranks: &[Option<usize>], n: usize, d: &Decision) -> Resul
         };
         let r = &plan.runs[*idx];
         let dir = plan.run_dir(r);
-        if super::exec::state(&dir) != super::exec::State::Done {
+        if super::state::state(&dir) != super::state::State::Done {
             return Ok(None);
         }
         v.push(run_score(&dir, &d.column, d.metric)?);

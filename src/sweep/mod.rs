@@ -5,6 +5,7 @@
 //! * [`plan`]: the planned folder (`sweep.json`, `runs.csv`, one folder per run);
 //! * [`lock`]: one runner per run, and dead owners' locks broken;
 //! * [`exec`]: running the unfinished runs and reading each run's state;
+//! * [`state`]: what the files of a run folder say: pending, running, done, failed;
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
 //! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
@@ -36,6 +37,7 @@ pub mod recorded;
 pub mod report;
 pub mod sequential;
 pub mod slurm;
+pub mod state;
 pub mod stats;
 pub mod tolerance;
 pub mod verdicts;

@@ -53,6 +53,16 @@ impl Plan {
     }
 }
 
+/// The label of the setting a run belongs to: its axis values but the seed, `k=v, …`.
+pub fn setting_label(assignment: &[(String, serde_json::Value)]) -> String {
+    assignment
+        .iter()
+        .filter(|(k, _)| k != "seed")
+        .map(|(k, v)| format!("{k}={}", value_text(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn folder_of(index: usize, total: usize) -> String {
     let w = total.saturating_sub(1).to_string().len().max(4);
     format!("runs/{index:0w$}")

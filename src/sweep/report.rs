@@ -12,9 +12,9 @@
 //!
 //! It writes Markdown, CSV and JSON twins, and the figures.
 
-use super::exec::{State, state};
 use super::grid::{json_eq, value_text};
-use super::plan::Plan;
+use super::plan::{Plan, setting_label};
+use super::state::{State, state};
 use super::stats::{self, Interval, Welch};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num, eng_sig, write_atomic, write_json};
@@ -219,16 +219,6 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
         rows,
         curves,
     })
-}
-
-/// The label of the setting a run belongs to: its axis values but the seed, `k=v, …`.
-pub fn setting_label(assignment: &[(String, serde_json::Value)]) -> String {
-    assignment
-        .iter()
-        .filter(|(k, _)| k != "seed")
-        .map(|(k, v)| format!("{k}={}", value_text(v)))
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// The settings of a plan: its runs grouped by every axis value but the seed, in plan order,

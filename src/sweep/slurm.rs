@@ -2,8 +2,8 @@
 //! done, each running `psoc sweep run DIR --only INDEX`, so a requeued or preempted task
 //! resumes from its checkpoint and the results equal a local `sweep run`.
 
-use super::exec::{State, state};
 use super::plan::Plan;
+use super::state::{State, state};
 use crate::error::{Error, Result};
 use crate::report::write_atomic;
 use std::path::{Path, PathBuf};
