@@ -3,29 +3,13 @@
 //! refused; and end to end on Pendulum-v1 (no MuJoCo), `sweep run` running exactly the runs
 //! the looks want and `sweep report` writing the decision table.
 
+mod common;
+
+use common::{ok, psoc};
 use psoc::sweep::exec::{self, DONE_FILE};
 use psoc::sweep::looks::{self, Verdict};
 use psoc::sweep::plan;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn psoc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// keep ∈ {0.8, 0.9, 1.0}, control keep 1, seeds 101… with n0 = 3, step 2, n_max = 5.
 fn grid(dir: &Path, epochs: usize, extra_base: &str) -> std::path::PathBuf {

@@ -356,7 +356,8 @@ pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
         .collect())
 }
 
-fn num(v: f64, digits: usize) -> String {
+/// A number with `digits` decimals, `–` for NaN (the reports' tables).
+pub fn num(v: f64, digits: usize) -> String {
     if v.is_nan() {
         "–".into()
     } else {
@@ -364,7 +365,8 @@ fn num(v: f64, digits: usize) -> String {
     }
 }
 
-fn pval(p: f64) -> String {
+/// A p-value: 4 decimals, scientific below 10⁻⁴, `–` for NaN.
+pub fn pval(p: f64) -> String {
     if p.is_nan() {
         "–".into()
     } else if p < 1e-4 {

@@ -19,7 +19,7 @@ use super::grid::Decision;
 use super::looks::{self, Looks, Verdict};
 use super::metric::Metric;
 use super::plan::Plan;
-use super::report::{ALPHA, Setting};
+use super::report::{ALPHA, Setting, num, pval};
 use super::sequential::{Family, Kind, Spending};
 use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
@@ -271,24 +271,6 @@ fn one_look(
         .collect())
 }
 
-fn num(v: f64) -> String {
-    if v.is_nan() {
-        "–".into()
-    } else {
-        format!("{v:.1}")
-    }
-}
-
-fn pval(p: f64) -> String {
-    if p.is_nan() {
-        "–".into()
-    } else if p < 1e-4 {
-        format!("{p:.1e}")
-    } else {
-        format!("{p:.4}")
-    }
-}
-
 impl Decided {
     /// The Markdown tables: the verdicts, then every metric.
     pub fn markdown(&self) -> String {
@@ -313,19 +295,19 @@ impl Decided {
                 "| {} | {} | {} [{}, {}] |",
                 r.setting,
                 p.n,
-                num(p.mean),
-                num(p.ci95_low),
-                num(p.ci95_high)
+                num(p.mean, 1),
+                num(p.ci95_low, 1),
+                num(p.ci95_high, 1)
             );
             s += &match &r.vs_control {
                 None => format!("{head} control | – | – | – | – | – |\n"),
                 Some(c) => format!(
                     "{head} {} [{}, {}] [{}, {}] | {} | {} | {:.2} [{:.2}, {:.2}] | {:.2}, {:.2} | **{}**{} |\n",
-                    num(c.diff),
-                    num(c.diff_ci95.0),
-                    num(c.diff_ci95.1),
-                    num(c.diff_ci90.0),
-                    num(c.diff_ci90.1),
+                    num(c.diff, 1),
+                    num(c.diff_ci95.0, 1),
+                    num(c.diff_ci95.1, 1),
+                    num(c.diff_ci90.0, 1),
+                    num(c.diff_ci90.1, 1),
                     pval(c.p_superiority),
                     pval(c.p_equivalence),
                     c.prob_improvement,
@@ -357,12 +339,12 @@ impl Decided {
             for x in &r.scores {
                 s += &format!(
                     " {} [{}, {}] | {} [{}, {}] |",
-                    num(x.mean),
-                    num(x.ci95_low),
-                    num(x.ci95_high),
-                    num(x.iqm),
-                    num(x.iqm_ci95_low),
-                    num(x.iqm_ci95_high)
+                    num(x.mean, 1),
+                    num(x.ci95_low, 1),
+                    num(x.ci95_high, 1),
+                    num(x.iqm, 1),
+                    num(x.iqm_ci95_low, 1),
+                    num(x.iqm_ci95_high, 1)
                 );
             }
             s += "\n";
