@@ -1,0 +1,61 @@
+//! One mask source from a `--masks` setting, built with the constructors a training run uses:
+//! [`MaskPlan::new`] loads the architecture (`hw:FILE`) or the default one, the keep
+//! probability is checked against the architecture as [`super::run`] checks it when a run
+//! starts, and the source is [`Hardware::new`] (the coprocessor of the file at that keep),
+//! [`Ideal::with_stream`] (xoshiro256++ Bernoulli words, p exact to 2⁻¹⁶) or [`Replay::open`]
+//! (a `.psmask` trace, read once; running out is an error).
+//!
+//! For tools that need a run's kind of mask source outside a run (`psoc explore`); the seed is
+//! the caller's (a run derives one per epoch and stream).
+
+use super::acting::MaskPlan;
+use super::config::{MaskSpec, TrainConfig};
+use crate::error::Result;
+use crate::hw::GenKind;
+use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
+use crate::rng::bernoulli::DEFAULT_PRECISION_BITS;
+
+/// The architecture and spec behind `spec` (what `psoc train --masks` takes) for a run of
+/// `cfg`, checked to serve the run's keep probability when the bits come from hardware.
+/// Errors name the spec, the file, the field and the value.
+pub fn plan_for(cfg: &TrainConfig, spec: &str) -> Result<MaskPlan> {
+    MaskSpec::parse(spec).map_err(|e| e.context(format!("--masks {spec}")))?;
+    let mut c = cfg.clone();
+    c.masks = spec.to_string();
+    let plan = MaskPlan::new(&c).map_err(|e| e.context(format!("--masks {spec}")))?;
+    if let MaskSpec::Hw(_) = plan.spec {
+        crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep)).map_err(|e| {
+            e.context(format!(
+                "--masks {spec}: keep {} (the run's config.json) with architecture `{}`",
+                cfg.keep, plan.model.name
+            ))
+        })?;
+    }
+    Ok(plan)
+}
+
+/// A fresh source of `plan` at keep probability `keep`, its bits seeded by `seed` (ideal:
+/// stream (0, 0) of `seed`; hardware: the coprocessor's noise seeded with `seed`; a trace
+/// ignores it).
+pub fn build_source(plan: &MaskPlan, keep: f64, seed: u64) -> Result<Box<dyn MaskSource>> {
+    Ok(match &plan.spec {
+        MaskSpec::Hw(_) => Box::new(Hardware::new(&plan.model, Some(keep), seed)?),
+        MaskSpec::Ideal => Box::new(Ideal::with_stream(
+            keep,
+            DEFAULT_PRECISION_BITS,
+            seed,
+            StreamId::default(),
+        )?),
+        MaskSpec::Trace(p) => Box::new(Replay::open(p, false)?),
+    })
+}
+
+/// Lanes whose bits interleave in the stream of `plan`'s source (bit i of the stream comes
+/// from lane i mod L of cycle ⌊i/L⌋); `None` when the bits have no lane structure (ideal,
+/// trace, the software generator).
+pub fn stream_lanes(plan: &MaskPlan) -> Option<u32> {
+    match (&plan.spec, plan.model.mask_generator.kind) {
+        (MaskSpec::Hw(_), GenKind::Pcmos | GenKind::Lfsr) => plan.model.mask_generator.lanes,
+        _ => None,
+    }
+}
