@@ -10,10 +10,13 @@
 //! autocorrelation of Δa directly. (At the input, Pendulum's 3 bits a step would put a lane's
 //! next evaluation 10–11 steps later: `train::signature::lane_sharing`.)
 
+mod common;
+
+use common::ok;
 use psoc::train::{self, Reporter, TrainConfig};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -45,22 +48,9 @@ fn run_dir() -> &'static Path {
     p
 }
 
+/// `psoc ARGS` in the crate root.
 fn psoc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .current_dir(ROOT)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    common::psoc(args, Path::new(ROOT))
 }
 
 /// Exit code 2 and a message on stderr containing every one of `needles`.
