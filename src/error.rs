@@ -66,6 +66,15 @@ impl Error {
         ))
     }
 
+    /// The same error, as the architecture's refusal of a probability asked of it: bad input
+    /// becomes [`ErrorKind::Unservable`] (same exit code, same message); other kinds stay.
+    pub fn into_unservable(mut self) -> Self {
+        if self.kind == ErrorKind::BadInput {
+            self.kind = ErrorKind::Unservable;
+        }
+        self
+    }
+
     /// Prefix the message with the file it concerns.
     pub fn in_file(mut self, file: &Path) -> Self {
         self.message = format!("{}: {}", file.display(), self.message);

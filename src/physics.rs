@@ -1,5 +1,5 @@
 //! The physics leaf: the laws a PCMOS switch obeys and the normal distribution they need
-//! (DESIGN §3). Pure functions of numbers, used by the hardware format's validation and by the
+//! (docs/design.md §3). Pure functions of numbers, used by the hardware format's validation and by the
 //! chip alike.
 //!
 //! A switch is an inverter-like gate whose output node carries Gaussian thermal noise of RMS

@@ -1,4 +1,4 @@
-//! The cycle-level coprocessor and the host's view of it (DESIGN §4).
+//! The cycle-level coprocessor and the host's view of it (docs/design.md §4).
 //!
 //! # What is modelled
 //!
@@ -248,7 +248,7 @@ impl CoprocPrices {
 /// (target_p, or p at its vdd_v), else [`DEFAULT_KEEP_P`].
 pub fn resolve_keep_p(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
     if let Some(p) = keep_p {
-        crate::hw::check_keep_for(&model.mask_generator, "--keep", p)?;
+        crate::hw::check_keep_for(&model.mask_generator, "--keep", p).map_err(Error::into_unservable)?;
         return Ok(p);
     }
     if let (GenKind::Pcmos, Some(pc)) = (model.mask_generator.kind, &model.mask_generator.pcmos) {

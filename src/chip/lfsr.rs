@@ -45,7 +45,8 @@ pub fn step(state: &mut u64, mask: u64) -> u64 {
     out
 }
 
-/// The comparator threshold T = round(p·2^k); an error unless 0 < T < 2^k.
+/// The comparator threshold T = round(p·2^k); an error unless 0 < T < 2^k (a p that rounds
+/// outside is [`crate::error::ErrorKind::Unservable`]: this comparator cannot make it).
 pub fn threshold(p: f64, compare_bits: u32) -> Result<u64> {
     if !(1..=32).contains(&compare_bits) {
         return Err(Error::out_of_range(
@@ -57,7 +58,7 @@ pub fn threshold(p: f64, compare_bits: u32) -> Result<u64> {
     let scale = (1u64 << compare_bits) as f64;
     let t = (p * scale).round();
     if !(p.is_finite() && t >= 1.0 && t < scale) {
-        return Err(Error::bad_input(format!(
+        return Err(Error::unservable(format!(
             "keep_p: value {p} quantized to compare_bits = {compare_bits} is {}, outside (0, 1); valid: [{}, {})",
             if p.is_finite() {
                 t.clamp(0.0, scale) / scale

@@ -1,4 +1,4 @@
-//! The chip: the probabilistic system-on-a-chip, cycle by cycle (DESIGN §3–4).
+//! The chip: the probabilistic system-on-a-chip, cycle by cycle (docs/design.md §3–4).
 //!
 //! * [`switch`]: one PCMOS switch at an operating point (σ, Vdd, p, ρ, energies), the
 //!   paper's Table-1 functions, per-lane threshold offsets;

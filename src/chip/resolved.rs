@@ -237,7 +237,7 @@ fn without_nulls<S: serde::Serializer>(m: &HwModel, s: S) -> std::result::Result
 pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
     model.validate()?;
     if let Some(p) = keep_p {
-        crate::hw::check_keep_for(&model.mask_generator, "--keep", p)?;
+        crate::hw::check_keep_for(&model.mask_generator, "--keep", p).map_err(Error::into_unservable)?;
     }
     let h = &model.host;
     let host = HostDerived {

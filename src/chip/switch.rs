@@ -96,13 +96,14 @@ impl OperatingPoint {
 
     /// Resolve `params` at an explicit probability of correctness `p` (overriding `vdd_v` /
     /// `target_p`). Errors when p ∉ (0.5, 1) or when the supply it needs exceeds
-    /// `vdd_max_v`.
+    /// `vdd_max_v` (both [`crate::error::ErrorKind::Unservable`]: the file is valid, the
+    /// switch cannot make this p).
     pub fn for_keep_p(params: &PcmosParams, clock_hz: f64, p: f64) -> Result<Self> {
-        crate::hw::check_keep_p("keep_p", p)?;
+        crate::hw::check_keep_p("keep_p", p).map_err(Error::into_unservable)?;
         let sigma_v = checked_sigma(params)?;
         let vdd_v = vdd_for_p(p, sigma_v);
         if vdd_v.is_nan() || vdd_v > params.vdd_max_v {
-            return Err(Error::bad_input(format!(
+            return Err(Error::unservable(format!(
                 "keep_p: value {p} needs Vdd = {vdd_v:.4} V with σ = {sigma_v:.4} V, above \
                  mask_generator.pcmos.vdd_max_v = {} V; valid: (0.5, {:.6}]",
                 params.vdd_max_v,

@@ -816,7 +816,7 @@ fn run_actor(a: &Args, archs: &[Arch]) -> Result<()> {
                 // A keep the architecture cannot serve (PCMOS at ½ or 1) is a gap in its curve.
                 match epp::actor::evaluate(&arch.model, &wk) {
                     Ok(r) => sweep.push((arch.model.name.clone(), k, Some(r))),
-                    Err(e) if e.exit_code() == 2 => {
+                    Err(e) if e.kind == ErrorKind::Unservable => {
                         eprintln!(
                             "note: {}: keep {k}: {}",
                             arch.model.name,

@@ -1,6 +1,6 @@
 //! `psoc hw validate|show`: check hardware parameter files and print their resolved view.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ErrorKind, Result};
 use crate::hw::HwModel;
 use clap::{Args as ClapArgs, Subcommand};
 use std::path::PathBuf;
@@ -186,7 +186,7 @@ fn sweep_keep(
                             .and_then(|g| g.energy_per_bit.switch_eval_j),
                     }
                 }
-                Err(e) if e.exit_code() == 2 => KeepPoint {
+                Err(e) if e.kind == ErrorKind::Unservable => KeepPoint {
                     architecture: model.name.clone(),
                     kind: model.mask_generator.kind,
                     keep_p: p,

@@ -1,6 +1,6 @@
 //! `psoc train`: DDPG or TRPO with dropout masks from ideal, hardware or recorded sources.
 //!
-//! Settings come from the defaults (rllab's, DESIGN §7), then `--config FILE.json`, then
+//! Settings come from the defaults (rllab's, docs/design.md §7), then `--config FILE.json`, then
 //! the flags below; every flag maps to one key of `config.json`'s `settings` (shown in
 //! brackets). `--seed 1,2,3` runs one run per seed in `OUT/seed-S/`, `--jobs N` of them at
 //! a time; each run is deterministic, so the results do not depend on N.

@@ -260,10 +260,8 @@ pub struct SamplerCost {
 
 /// The seed of supply `k`: SplitMix64 of (seed, k), so supplies draw unrelated streams.
 fn supply_seed(seed: u64, k: u64) -> u64 {
-    let mut z = seed ^ k.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    use crate::rng::seed::{mix64, GOLDEN_GAMMA};
+    mix64(seed ^ k.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA))
 }
 
 /// One supply per distinct probability: its bits, and whether the host inverts them.
@@ -300,17 +298,8 @@ impl Supplies {
                     }
                     let q = p.max(1.0 - p);
                     // The model is valid, so a refusal here is about q: beyond the supply.
-                    let soc = Soc::new(&one_lane, Some(q), s).map_err(|e| {
-                        let kind = if e.exit_code() == 2 {
-                            Error::unservable
-                        } else {
-                            Error::internal
-                        };
-                        kind(format!(
-                            "CPT probability {p} (a switch at q = {q}): {}",
-                            e.message
-                        ))
-                    })?;
+                    let soc = Soc::new(&one_lane, Some(q), s)
+                        .map_err(|e| e.context(format!("CPT probability {p} (a switch at q = {q})")))?;
                     (soc, p < 0.5)
                 }
             };

@@ -1,4 +1,4 @@
-//! The two gains of an architecture j over its software baseline β (DESIGN §5):
+//! The two gains of an architecture j over its software baseline β (docs/design.md §5):
 //!
 //! Γ_j = (E_β·T_β) / (E_j·T_j)                                            (eq. 4, measured)
 //!

@@ -1,5 +1,5 @@
 //! The energy-performance product (EPP) of an architecture against its software baseline
-//! (DESIGN §5, `docs/epp.md`).
+//! (docs/design.md §5, `docs/epp.md`).
 //!
 //! * [`actor`]: the dropout actor's forward passes on the host, architecture against baseline;
 //! * [`bayesnet`]: Bayesian-network inference by sampling, one switch per distinct CPT probability;

@@ -332,7 +332,12 @@ pub fn analyze_with(
     let ran: Vec<usize> = (0..tests.len())
         .filter(|&i| tests[i].verdict != Verdict::Skipped)
         .collect();
-    let raw: Vec<f64> = ran.iter().map(|&i| tests[i].p_value.unwrap_or(0.0)).collect();
+    // A test that ran but gave no p-value (or NaN) failed to compute: it must not pass, so it
+    // enters Holm's family as 0.
+    let raw: Vec<f64> = ran
+        .iter()
+        .map(|&i| tests[i].p_value.filter(|p| !p.is_nan()).unwrap_or(0.0))
+        .collect();
     let tests_below_alpha_unadjusted = raw.iter().filter(|&&p| !(p >= alpha)).count();
     for (&i, a) in ran.iter().zip(holm(&raw)) {
         tests[i].judge(a, alpha, weak);

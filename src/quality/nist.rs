@@ -12,7 +12,7 @@
 use super::bits::Bits;
 use super::stats::chi2_sf;
 use super::verdict::TestResult;
-use statrs::function::erf::erfc;
+use crate::physics::erfc;
 
 fn ones_in(s: Bits<'_>) -> u64 {
     super::bits::popcount(&s.words[..s.len.div_ceil(64) as usize])
@@ -368,7 +368,7 @@ fn byte_walks() -> [(i8, i8, i8); 256] {
 }
 
 fn cusum_p(n: i64, z: i64) -> f64 {
-    let phi = |x: f64| 0.5 * erfc(-x / std::f64::consts::SQRT_2);
+    let phi = crate::physics::phi;
     let (nf, zf) = (n as f64, z as f64);
     let sq = nf.sqrt();
     let mut sum1 = 0.0;

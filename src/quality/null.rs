@@ -47,10 +47,7 @@ fn cache() -> &'static Mutex<HashMap<(NullKind, u64), Vec<f64>>> {
 
 /// The seed of the simulation of `kind` at `p`.
 pub fn seed_of(kind: NullKind, p: f64) -> u64 {
-    let mut z = p.to_bits() ^ kind.tag().rotate_left(32);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    crate::rng::seed::mix64(p.to_bits() ^ kind.tag().rotate_left(32))
 }
 
 /// The simulated null of `kind` at keep probability `p` in (0, 1), cached: computed once by

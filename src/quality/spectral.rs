@@ -13,7 +13,7 @@ use super::null::{self, NullKind};
 use super::verdict::TestResult;
 use realfft::{RealFftPlanner, RealToComplex};
 use serde_json::json;
-use statrs::function::erf::erfc;
+use crate::physics::erfc;
 use std::sync::Arc;
 
 /// Bits per transformed block m (a power of two for the FFT).

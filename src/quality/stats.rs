@@ -252,7 +252,7 @@ mod tests {
         let k = (n as f64 * p + 3.0 * sd) as u64;
         let t = binom_sf_ge(n, k, p);
         // P(Z > 3) of the standard normal.
-        let normal_sf_3 = 0.5 * statrs::function::erf::erfc(3.0 / std::f64::consts::SQRT_2);
+        let normal_sf_3 = crate::physics::phi(-3.0);
         assert!((t - normal_sf_3).abs() < 2e-5, "{t}");
         assert!((binom_two_sided(n, n / 2, p) - 1.0).abs() < 1e-3);
     }

@@ -3,17 +3,19 @@
 
 /// Holm's adjusted p-values of `p` (same order): sorted ascending, the i-th smallest (from 0)
 /// becomes max over j ≤ i of min(1, (m − j)·p₍ⱼ₎). Rejecting where the adjusted value is below
-/// α controls the family-wise error at α under any dependence between the tests. A NaN
-/// p-value counts as 0 (a failed computation must not pass).
+/// α controls the family-wise error at α under any dependence between the tests.
+///
+/// The NaN rule: a NaN p-value is no hypothesis. It is left out of the family (m counts only
+/// the others) and its adjusted value is NaN. A caller for which a failed computation must
+/// count as a rejection (the battery) maps NaN to 0 before it calls.
 pub fn holm(p: &[f64]) -> Vec<f64> {
-    let m = p.len();
-    let clean: Vec<f64> = p.iter().map(|&v| if v.is_nan() { 0.0 } else { v }).collect();
-    let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by(|&a, &b| clean[a].total_cmp(&clean[b]));
-    let mut out = vec![0.0; m];
+    let mut order: Vec<usize> = (0..p.len()).filter(|&i| !p[i].is_nan()).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let m = order.len();
+    let mut out = vec![f64::NAN; p.len()];
     let mut run = 0.0f64;
     for (rank, &i) in order.iter().enumerate() {
-        run = run.max(((m - rank) as f64 * clean[i]).min(1.0));
+        run = run.max(((m - rank) as f64 * p[i]).min(1.0));
         out[i] = run;
     }
     out
@@ -132,7 +134,16 @@ mod tests {
         for (x, y) in a.iter().zip(want) {
             assert!((x - y).abs() < 1e-12, "{a:?}");
         }
-        assert_eq!(holm(&[f64::NAN, 0.9]), vec![0.0, 0.9]);
         assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
+    }
+
+    #[test]
+    fn holm_leaves_nan_out_of_the_family() {
+        // With the NaN counted, m would be 3 and 0.02 would become 0.06; left out, m = 2.
+        let a = holm(&[f64::NAN, 0.02, 0.5]);
+        assert!(a[0].is_nan());
+        assert!((a[1] - 0.04).abs() < 1e-15 && (a[2] - 0.5).abs() < 1e-15, "{a:?}");
+        assert!(holm(&[f64::NAN]).iter().all(|v| v.is_nan()));
+        assert!(holm(&[]).is_empty());
     }
 }

@@ -1,7 +1,7 @@
 //! Report output: engineering notation for human tables, CSV and JSON twins, atomic file
 //! writes, and the Γ-vs-flux SVG plot (the analogue of the paper's Figure 5).
 //!
-//! Conventions (DESIGN §5): SI base units with the unit in every column or key name; human
+//! Conventions (docs/design.md §5): SI base units with the unit in every column or key name; human
 //! tables print three significant digits with an SI prefix, so no non-zero value is ever shown
 //! as 0; CSV keeps full precision (Rust's shortest round-trip form of an `f64`).
 

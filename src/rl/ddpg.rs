@@ -19,7 +19,7 @@ use crate::rl::checkpoint::{Reader, Writer};
 use crate::rl::ou::OuParams;
 use crate::rl::replay::Batch;
 
-/// DDPG's hyper-parameters; defaults are rllab's (DESIGN §7).
+/// DDPG's hyper-parameters; defaults are rllab's (docs/design.md §7).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DdpgParams {

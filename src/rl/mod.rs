@@ -1,4 +1,4 @@
-//! The learning algorithms, with rllab's defaults (DESIGN §7).
+//! The learning algorithms, with rllab's defaults (docs/design.md §7).
 //!
 //! * [`ddpg`]: DDPG with dropout in the actor; [`replay`]: its replay pool; [`ou`]: its
 //!   Ornstein–Uhlenbeck exploration noise;

@@ -26,7 +26,7 @@ use crate::rl::checkpoint::{Reader, Writer};
 
 const LOG_2PI: f64 = 1.8378770664093453;
 
-/// TRPO's hyper-parameters; defaults are rllab's (DESIGN §7).
+/// TRPO's hyper-parameters; defaults are rllab's (docs/design.md §7).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrpoParams {

@@ -7,7 +7,7 @@
 //!   95% interval;
 //! * Welch's t-test of its final values against the control setting's, Holm-corrected across
 //!   the settings compared, and the smallest difference the seeds could detect (α 0.05, power
-//!   0.8, DESIGN §11);
+//!   0.8, docs/design.md §11);
 //! * the acting path's energy and time per epoch, and the share of the mask bits in them.
 //!
 //! It writes Markdown, CSV and JSON twins, and the figures.

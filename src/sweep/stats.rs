@@ -1,4 +1,4 @@
-//! Statistics over seeds (DESIGN §11): Student-t intervals, Welch's t-test, Holm's
+//! Statistics over seeds (docs/design.md §11): Student-t intervals, Welch's t-test, Holm's
 //! correction and the smallest difference a design can detect; the decisive comparisons'
 //! statistics: TOST for equivalence within ±δ, rliable's interquartile mean and probability of
 //! improvement with their stratified-bootstrap percentile intervals, and power and sample size
@@ -153,21 +153,8 @@ pub fn welch(a: &[f64], b: &[f64]) -> Welch {
     }
 }
 
-/// Holm's step-down adjusted p-values, in the order given: sort ascending, adjusted
-/// p₍ᵢ₎ = max over j ≤ i of min(1, (m − j + 1)·p₍ⱼ₎). NaN p-values stay NaN and do not count
-/// in m.
-pub fn holm(p: &[f64]) -> Vec<f64> {
-    let mut idx: Vec<usize> = (0..p.len()).filter(|&i| !p[i].is_nan()).collect();
-    idx.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
-    let m = idx.len();
-    let mut out = vec![f64::NAN; p.len()];
-    let mut run = 0.0f64;
-    for (j, &i) in idx.iter().enumerate() {
-        run = run.max(((m - j) as f64 * p[i]).min(1.0));
-        out[i] = run;
-    }
-    out
-}
+/// Holm's step-down adjustment, the crate's one copy (its NaN rule is stated there).
+pub use crate::quality::verdict::holm;
 
 /// The smallest difference of means that a two-sided test at `alpha` detects with `power`,
 /// for two groups of `n` with common standard deviation `sd`:
@@ -836,17 +823,8 @@ mod tests {
     }
 
     #[test]
-    fn holm_adjusts_step_down() {
-        // p = (0.01, 0.04, 0.03) with m = 3: sorted 0.01·3 = 0.03, 0.03·2 = 0.06, 0.04·1 → max 0.06.
-        let h = holm(&[0.01, 0.04, 0.03]);
-        assert!((h[0] - 0.03).abs() < 1e-12 && (h[2] - 0.06).abs() < 1e-12 && (h[1] - 0.06).abs() < 1e-12);
-        assert!(holm(&[f64::NAN, 0.2])[0].is_nan());
-        assert_eq!(holm(&[f64::NAN, 0.2])[1], 0.2);
-    }
-
-    #[test]
     fn detectable_difference_is_about_two_sd_at_five_seeds() {
-        // DESIGN §11: n = 5, α = 0.05, power 0.8: Δ ≈ (2.306 + 0.889)·s·0.632 ≈ 2.02·s.
+        // docs/design.md §11: n = 5, α = 0.05, power 0.8: Δ ≈ (2.306 + 0.889)·s·0.632 ≈ 2.02·s.
         let d = detectable_difference(1.0, 5, 0.05, 0.8);
         assert!((d - 2.0207).abs() < 1e-3, "{d}");
     }

@@ -1,4 +1,4 @@
-//! Runs: the driver behind `psoc train` (DESIGN §7, `docs/training.md`).
+//! Runs: the driver behind `psoc train` (docs/design.md §7, `docs/training.md`).
 //!
 //! * [`config`]: the settings, in layers (defaults, file, flags), validated;
 //! * [`run`]: one run from its settings to its folder (`config.json`, `progress.csv`,

@@ -42,6 +42,7 @@ use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
 use crate::env::Env;
 use crate::error::{Error, Result};
+use crate::rng::seed::splitmix64;
 use crate::hw::FormatMode;
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, Replay, StreamId};
 use crate::nn::{Dropout, Masks, Mlp, Tape, parse_positions};
@@ -80,16 +81,9 @@ mod stream {
 fn derive_seed(seed: u64, epoch: u64, stream: u64) -> u64 {
     let mut z = seed;
     for v in [epoch, stream] {
-        z = splitmix(z ^ splitmix(v.wrapping_add(0x632b_e59b_d9b4_e019)));
+        z = splitmix64(z ^ splitmix64(v.wrapping_add(0x632b_e59b_d9b4_e019)));
     }
     z
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 /// Build an environment by name (any of [`TRAIN_ENVS`]).

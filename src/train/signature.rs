@@ -117,7 +117,14 @@ fn rms(x: &[f64]) -> f64 {
 
 /// Holm over the entries where `live` holds; the others get 1 (not tested).
 fn holm_live(p: &[f64], live: &[bool]) -> Vec<f64> {
-    let tested: Vec<f64> = p.iter().zip(live).filter(|(_, l)| **l).map(|(v, _)| *v).collect();
+    // A live entry whose test gave NaN counts as significant (0), as it always has here: the
+    // signature never reports "no difference" for a test it could not compute.
+    let tested: Vec<f64> = p
+        .iter()
+        .zip(live)
+        .filter(|(_, l)| **l)
+        .map(|(v, _)| if v.is_nan() { 0.0 } else { *v })
+        .collect();
     let adj = crate::quality::verdict::holm(&tested);
     let mut it = adj.into_iter();
     live.iter()
@@ -138,12 +145,7 @@ mod stream {
 /// Seed of stream `stream` of item `index` (0 = the reference, i ≥ 1 = the i-th source) of
 /// `seed`: SplitMix64 mixing, so nearby inputs give unrelated seeds.
 fn sub_seed(seed: u64, index: u64, stream: u64) -> u64 {
-    fn mix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
+    use crate::rng::seed::splitmix64 as mix;
     mix(mix(seed ^ 0x5851_f42d_4c95_7f2d) ^ mix(index.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ stream))
 }
 
