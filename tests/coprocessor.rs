@@ -1,6 +1,8 @@
 //! The cycle-level coprocessor: accounting invariants, stalls against closed forms, clock
 //! gating, the exact bit stream the host sees, and the VCD waveform parsed back.
 
+mod common;
+use common::psoc_in_root;
 use psoc::chip::bank::{LaneBank, LaneEvents};
 use psoc::chip::clock::ClockRatio;
 use psoc::chip::coprocessor::{CoprocPrices, Soc};
@@ -627,13 +629,6 @@ fn parse_vcd(text: &str) -> Vcd {
     v
 }
 
-fn run_cli(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 /// Run `psoc simulate --vcd` on the SA-1100 model, parse the dump and check it against the
 /// run's JSON; returns the FIFO levels seen and the number of gated stretches.
 fn check_vcd_run(cycles: &str, demand: &str) -> (Vec<u64>, u64, Value) {
@@ -645,7 +640,7 @@ fn check_vcd_run(cycles: &str, demand: &str) -> (Vec<u64>, u64, Value) {
     ];
     let mut with_vcd = args.to_vec();
     with_vcd.extend(["--vcd", vcd.to_str().unwrap()]);
-    let out = run_cli(&with_vcd);
+    let out = psoc_in_root(&with_vcd);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let j: Value = serde_json::from_slice(&out.stdout).unwrap();
     let text = std::fs::read_to_string(&vcd).unwrap();
@@ -703,10 +698,10 @@ fn check_vcd_run(cycles: &str, demand: &str) -> (Vec<u64>, u64, Value) {
     let vcd2 = dir.path().join("run2.vcd");
     let mut again = args.to_vec();
     again.extend(["--vcd", vcd2.to_str().unwrap()]);
-    assert!(run_cli(&again).status.success());
+    assert!(psoc_in_root(&again).status.success());
     assert_eq!(std::fs::read(&vcd).unwrap(), std::fs::read(&vcd2).unwrap());
     // Tracing (cycle by cycle) gives the same counts as the bulk model.
-    let plain = run_cli(&args);
+    let plain = psoc_in_root(&args);
     let jp: Value = serde_json::from_slice(&plain.stdout).unwrap();
     assert_eq!(jp["ledger"]["host_cycles"], j["ledger"]["host_cycles"]);
     assert_eq!(jp["stats"], j["stats"]);
@@ -751,7 +746,7 @@ fn a_vcd_that_cannot_be_written_leaves_nothing_and_exits_non_zero() {
     let blocker = dir.path().join("file");
     std::fs::write(&blocker, b"x").unwrap();
     let bad = blocker.join("run.vcd");
-    let o = run_cli(&["simulate", "--cycles", "1000", "--vcd", bad.to_str().unwrap()]);
+    let o = psoc_in_root(&["simulate", "--cycles", "1000", "--vcd", bad.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(
         String::from_utf8_lossy(&o.stderr).contains(blocker.to_str().unwrap()),
@@ -769,7 +764,7 @@ fn a_vcd_that_cannot_be_written_leaves_nothing_and_exits_non_zero() {
 #[test]
 fn simulate_cli_exit_codes_and_json() {
     let hw = concat!(env!("CARGO_MANIFEST_DIR"), "/hw-models/cmos-lfsr.json");
-    let ok = run_cli(&[
+    let ok = psoc_in_root(&[
         "simulate", "--hw", hw, "--cycles", "50000", "--demand", "0.3", "--json",
     ]);
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
@@ -777,7 +772,7 @@ fn simulate_cli_exit_codes_and_json() {
     assert_eq!(j["architecture"], "cmos-lfsr");
     assert_eq!(j["stats"]["bits_consumed"], 15000);
     assert!(j["ledger"]["entries"]["lfsr_step"]["energy_j"].as_f64().unwrap() > 0.0);
-    let table = run_cli(&["simulate", "--cycles", "1000"]);
+    let table = psoc_in_root(&["simulate", "--cycles", "1000"]);
     assert!(table.status.success());
     let s = String::from_utf8(table.stdout).unwrap();
     assert!(s.contains("energy_j") && s.contains("host_compute"));
@@ -788,7 +783,7 @@ fn simulate_cli_exit_codes_and_json() {
         vec!["simulate", "--cycles", "100", "--keep", "1.5"],
         vec!["simulate", "--cycles", "100", "--hw", "/nonexistent/x.json"],
     ] {
-        let o = run_cli(&bad);
+        let o = psoc_in_root(&bad);
         assert_eq!(
             o.status.code(),
             Some(2),
@@ -798,7 +793,7 @@ fn simulate_cli_exit_codes_and_json() {
         assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
     }
     let sw = concat!(env!("CARGO_MANIFEST_DIR"), "/hw-models/software-baseline.json");
-    let o = run_cli(&["simulate", "--hw", sw, "--cycles", "100", "--vcd", "/tmp/x.vcd"]);
+    let o = psoc_in_root(&["simulate", "--hw", sw, "--cycles", "100", "--vcd", "/tmp/x.vcd"]);
     assert_eq!(o.status.code(), Some(2));
 }
 

@@ -8,8 +8,9 @@
 //! of any operation's order shows up here, not only a gross error.
 #![cfg(feature = "mujoco")]
 
+mod common;
+use common::psoc_cmd;
 use std::path::Path;
-use std::process::Command;
 
 use psoc::env::{Env, HalfCheetah, HalfCheetahParams, Hopper, HopperParams};
 use serde_json::Value;
@@ -191,7 +192,7 @@ fn cli_rollout_matches_gymnasium() {
         let out = dir.path().join("out.json");
         std::fs::write(&state, serde_json::to_string(&r["state"]).unwrap()).unwrap();
         std::fs::write(&actions, serde_json::to_string(&r["actions"]).unwrap()).unwrap();
-        let res = Command::new(env!("CARGO_BIN_EXE_psoc"))
+        let res = psoc_cmd()
             .args(["env", "rollout", "--env", doc["env"].as_str().unwrap()])
             .arg("--state")
             .arg(&state)
@@ -240,7 +241,7 @@ fn cli_rollout_rejects_bad_actions_and_states() {
     let run = |state_text: &str, actions_text: &str| {
         std::fs::write(&state, state_text).unwrap();
         std::fs::write(&actions, actions_text).unwrap();
-        Command::new(env!("CARGO_BIN_EXE_psoc"))
+        psoc_cmd()
             .args(["env", "rollout", "--env", "Hopper-v5"])
             .arg("--state")
             .arg(&state)
@@ -277,7 +278,7 @@ fn cli_rollout_rejects_bad_actions_and_states() {
     }
     let res = run(good_state, "[[0, 0, 0]]");
     assert!(res.status.success());
-    let res = Command::new(env!("CARGO_BIN_EXE_psoc"))
+    let res = psoc_cmd()
         .args([
             "env",
             "rollout",

@@ -1,5 +1,7 @@
 //! EPP: eq. 4 (measured) against eq. 5 (predicted), and the `psoc epp` command.
 
+mod common;
+use common::{psoc_cmd, psoc_in_root};
 use psoc::chip::ledger::Entry;
 use psoc::epp::{self, Workload};
 use psoc::hw::HwModel;
@@ -133,13 +135,6 @@ fn a_slow_coprocessor_stalls_and_loses_its_gain() {
     assert!(r.gamma_eq5.unwrap() > 10.0);
 }
 
-fn run(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::{Digest, Sha256};
     Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
@@ -161,7 +156,7 @@ fn epp_cli_writes_tables_json_csv_and_resolved_parameters() {
         args.push(hw_path(f).display().to_string());
     }
     args.extend(["--requests", "200", "--out", out.to_str().unwrap()].map(String::from));
-    let o = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let o = psoc_in_root(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
     for col in [
@@ -248,7 +243,7 @@ fn epp_cli_writes_tables_json_csv_and_resolved_parameters() {
 
 #[test]
 fn epp_cli_default_model_and_json_output() {
-    let o = run(&["epp", "--json", "--requests", "50"]);
+    let o = psoc_in_root(&["epp", "--json", "--requests", "50"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["architectures"].as_array().unwrap().len(), 1);
@@ -273,7 +268,7 @@ fn epp_cli_rejects_bad_input_with_exit_2() {
         vec!["epp", "--sweep-flux", "--flux-min", "1", "--flux-max", "0.1"],
     ];
     for c in cases {
-        let o = run(&c);
+        let o = psoc_in_root(&c);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{c:?}: {err}");
         assert!(err.starts_with("error: "), "{c:?}: {err}");
@@ -285,7 +280,7 @@ fn epp_cli_rejects_bad_input_with_exit_2() {
 fn sweep_flux_writes_csv_and_svg_over_two_decades() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep");
-    let o = run(&[
+    let o = psoc_in_root(&[
         "epp",
         "--sweep-flux",
         "--hw",
@@ -359,7 +354,7 @@ fn actor_workload_cli() {
         args.extend(["--hw", h.as_str()]);
     }
     args.extend(["--out", d.path().to_str().unwrap()]);
-    let o = run(&args);
+    let o = psoc_in_root(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: Value = serde_json::from_slice(&o.stdout).unwrap();
     let rs = j["results"].as_array().unwrap();
@@ -405,7 +400,7 @@ fn actor_workload_cli() {
 
     // --from-run: a Pendulum-v1 run's actor is 3 -> 32,32 -> 1 with dropout at hidden1.
     let runp = d.path().join("run");
-    let t = run(&[
+    let t = psoc_in_root(&[
         "train",
         "--env",
         "Pendulum-v1",
@@ -426,7 +421,7 @@ fn actor_workload_cli() {
         runp.to_str().unwrap(),
     ]);
     assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
-    let o = run(&[
+    let o = psoc_in_root(&[
         "epp",
         "--workload",
         "actor",
@@ -460,7 +455,7 @@ fn actor_workload_cli() {
         (vec!["epp", "--workload", "actor", "--sweep-flux"], "--sweep-flux"),
         (vec!["epp", "--forwards", "10"], "--forwards"),
     ] {
-        let o = run(&bad);
+        let o = psoc_in_root(&bad);
         let e = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{bad:?}: {e}");
         assert!(e.contains(name), "{bad:?}: {e}");
@@ -472,7 +467,7 @@ fn actor_workload_cli() {
 #[test]
 fn demo_writes_the_whole_story() {
     let d = tempfile::tempdir().unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_psoc"))
+    let o = psoc_cmd()
         .args([
             "demo",
             "--env",
@@ -514,7 +509,7 @@ fn bayesnet_workload_cli() {
     let d = tempfile::tempdir().unwrap();
     let net = concat!(env!("CARGO_MANIFEST_DIR"), "/bayesnets/burglary.json");
     let (sa, modern) = (hw_path("pcmos-sa1100.json"), hw_path("pcmos-modern.json"));
-    let o = run(&[
+    let o = psoc_in_root(&[
         "epp",
         "--workload",
         "bayesnet",
@@ -573,7 +568,7 @@ fn bayesnet_workload_cli() {
         ),
         (vec!["epp", "--net", net], "--net"),
     ] {
-        let o = run(&bad);
+        let o = psoc_in_root(&bad);
         let e = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{bad:?}: {e}");
         assert!(e.contains(name), "{bad:?}: {e}");

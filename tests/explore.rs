@@ -12,14 +12,12 @@
 
 mod common;
 
-use common::ok;
+use common::{bad, ok, psoc_in_root};
 use psoc::train::{self, Reporter, TrainConfig};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
-use std::process::Output;
 use std::sync::OnceLock;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The trained run, made once for all tests of this file.
 fn run_dir() -> &'static Path {
@@ -48,26 +46,11 @@ fn run_dir() -> &'static Path {
     p
 }
 
-/// `psoc ARGS` in the crate root.
-fn psoc(args: &[&str]) -> Output {
-    common::psoc(args, Path::new(ROOT))
-}
-
-/// Exit code 2 and a message on stderr containing every one of `needles`.
-fn bad(o: &Output, needles: &[&str]) {
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "`{n}` not in: {err}");
-    }
-}
-
 fn json_of(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
-const CORR: &str = "hw:docs/experiments/hw/tolerance/sa1100-corr-2mhz.json";
+const CORR: &str = "hw:tests/data/hw/sa1100-corr-2mhz.json";
 
 #[test]
 fn correlated_switches_show_at_lag_one_and_a_second_ideal_stream_does_not() {
@@ -75,7 +58,7 @@ fn correlated_switches_show_at_lag_one_and_a_second_ideal_stream_does_not() {
     let out = tempfile::tempdir().unwrap();
     let o = out.path().to_str().unwrap();
     let run = run_dir().to_str().unwrap();
-    let table = ok(&psoc(&[
+    let table = ok(&psoc_in_root(&[
         "explore",
         run,
         "--masks",
@@ -148,7 +131,7 @@ fn same_seed_gives_the_same_bytes() {
     let run = run_dir().to_str().unwrap();
     let dirs: Vec<_> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
     for (d, seed) in dirs.iter().zip(["7", "7", "8"]) {
-        ok(&psoc(&[
+        ok(&psoc_in_root(&[
             "explore",
             run,
             "--masks",
@@ -200,7 +183,7 @@ fn bad_input_is_refused_with_exit_code_2() {
     let d = tempfile::tempdir().unwrap();
     std::fs::copy(run_dir().join("config.json"), d.path().join("config.json")).unwrap();
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore",
             d.path().to_str().unwrap(),
             "--masks",
@@ -212,11 +195,11 @@ fn bad_input_is_refused_with_exit_code_2() {
     );
     // A mask spec that does not load: a missing file, a malformed spec.
     bad(
-        &psoc(&["explore", run, "--masks", "hw:no/such/arch.json", "--out", o]),
+        &psoc_in_root(&["explore", run, "--masks", "hw:no/such/arch.json", "--out", o]),
         &["no/such/arch.json"],
     );
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore", run, "--masks", "ideal", "--masks", "hardware", "--out", o,
         ]),
         &["hardware", "ideal, hw:FILE, trace:FILE"],
@@ -227,7 +210,7 @@ fn bad_input_is_refused_with_exit_code_2() {
         p["dropout"]["keep"] = json!(0.4);
     });
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore",
             low.path().to_str().unwrap(),
             "--masks",
@@ -240,7 +223,7 @@ fn bad_input_is_refused_with_exit_code_2() {
     // A policy.json that does not match its config.json.
     let other = edited_run(|_, p| p["dropout"]["keep"] = json!(0.5));
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore",
             other.path().to_str().unwrap(),
             "--masks",
@@ -253,7 +236,7 @@ fn bad_input_is_refused_with_exit_code_2() {
     // A run without dropout has no masks to measure.
     let none = edited_run(|c, _| c["keep"] = json!(1.0));
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore",
             none.path().to_str().unwrap(),
             "--masks",
@@ -265,11 +248,11 @@ fn bad_input_is_refused_with_exit_code_2() {
     );
     // N = 0 and N absurdly large; B out of range.
     bad(
-        &psoc(&["explore", run, "--masks", "ideal", "--steps", "0", "--out", o]),
+        &psoc_in_root(&["explore", run, "--masks", "ideal", "--steps", "0", "--out", o]),
         &["--steps", "0", "[100, 1000000]"],
     );
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore",
             run,
             "--masks",
@@ -282,7 +265,7 @@ fn bad_input_is_refused_with_exit_code_2() {
         &["--steps", "1000000000000"],
     );
     bad(
-        &psoc(&[
+        &psoc_in_root(&[
             "explore",
             run,
             "--masks",

@@ -1,14 +1,8 @@
 //! `psoc host run` end to end: JSON report shape, determinism, hardware masks, and exit code 2
 //! with a message naming the option for bad input.
 
-use std::process::Command;
-
-fn psoc(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .output()
-        .expect("psoc runs")
-}
+mod common;
+use common::psoc_in_root;
 
 #[test]
 fn json_report_has_the_figures_and_is_deterministic() {
@@ -23,7 +17,7 @@ fn json_report_has_the_figures_and_is_deterministic() {
         "3",
         "--json",
     ];
-    let a = psoc(&args);
+    let a = psoc_in_root(&args);
     assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
     let v: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
     for key in [
@@ -42,9 +36,9 @@ fn json_report_has_the_figures_and_is_deterministic() {
     for k in ["input", "accumulator", "output", "weight"] {
         assert!(v["saturations"][k].is_u64());
     }
-    let b = psoc(&args);
+    let b = psoc_in_root(&args);
     assert_eq!(a.stdout, b.stdout, "same seed, different report");
-    let text = psoc(&["host", "run", "--forwards", "10"]);
+    let text = psoc_in_root(&["host", "run", "--forwards", "10"]);
     assert!(text.status.success());
     let s = String::from_utf8_lossy(&text.stdout);
     assert!(s.contains("host_compute") && s.contains("saturations_output") && s.contains("stall_fraction"));
@@ -64,7 +58,7 @@ fn bad_options_exit_2_naming_the_option() {
             "/nonexistent/x.json",
         ),
     ] {
-        let o = psoc(&args);
+        let o = psoc_in_root(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");

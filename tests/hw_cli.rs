@@ -2,20 +2,14 @@
 //! --json` is well-formed with the derived keys and agrees with the closed forms, errors are
 //! printed once with exit code 2.
 
+mod common;
+use common::psoc_in_root;
 use psoc::physics::{p_for_vdd, phi, phi_inv, thermal_sigma_v, vdd_for_p};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn psoc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .output()
-        .expect("run psoc")
 }
 
 fn shipped() -> Vec<PathBuf> {
@@ -31,7 +25,7 @@ fn shipped() -> Vec<PathBuf> {
 fn show_json(file: &Path, extra: &[&str]) -> Value {
     let mut args = vec!["hw", "show", file.to_str().unwrap(), "--json"];
     args.extend_from_slice(extra);
-    let out = psoc(&args);
+    let out = psoc_in_root(&args);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -101,7 +95,7 @@ fn the_shipped_architectures_exist_validate_and_cite_sources() {
     }
     let mut args = vec!["hw", "validate"];
     args.extend(files.iter().map(|p| p.to_str().unwrap()));
-    let out = psoc(&args);
+    let out = psoc_in_root(&args);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         out.status.code(),
@@ -203,7 +197,7 @@ fn show_json_is_well_formed_with_the_derived_keys_for_every_shipped_file() {
 
 #[test]
 fn show_without_a_file_shows_the_embedded_default_in_engineering_notation() {
-    let out = psoc(&["hw", "show"]);
+    let out = psoc_in_root(&["hw", "show"]);
     assert_eq!(out.status.code(), Some(0));
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(s.starts_with("pcmos-sa1100 "), "{s}");
@@ -228,11 +222,11 @@ fn keep_overrides_the_operating_point_and_is_checked_against_vdd_max() {
     let want = vdd_for_p(0.9, 0.4);
     assert!((f(&v, "pcmos.vdd_v") - want).abs() < 1e-12);
     // σ = 0.4 V and vdd_max = 2.5 V cap p at Φ(3.125) ≈ 0.99911.
-    let out = psoc(&["hw", "show", file.to_str().unwrap(), "--keep", "0.9999"]);
+    let out = psoc_in_root(&["hw", "show", file.to_str().unwrap(), "--keep", "0.9999"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--keep") && err.contains("vdd_max_v"), "{err}");
-    let out = psoc(&["hw", "show", file.to_str().unwrap(), "--keep", "0.4"]);
+    let out = psoc_in_root(&["hw", "show", file.to_str().unwrap(), "--keep", "0.4"]);
     assert_eq!(out.status.code(), Some(2));
     // LFSR: the comparator realises p rounded to 2^-16.
     let v = show_json(&root().join("hw-models/cmos-lfsr.json"), &["--keep", "0.8"]);
@@ -310,8 +304,8 @@ fn lane_p_spread_follows_the_offset_spread() {
 #[test]
 fn validate_prints_each_error_once_and_exits_2_if_any_file_fails() {
     let good = root().join("hw-models/pcmos-sa1100.json");
-    let bad = root().join("tests/hw-corpus/p-half.json");
-    let out = psoc(&["hw", "validate", good.to_str().unwrap(), bad.to_str().unwrap()]);
+    let bad = root().join("tests/data/hw-corpus/p-half.json");
+    let out = psoc_in_root(&["hw", "validate", good.to_str().unwrap(), bad.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -321,15 +315,15 @@ fn validate_prints_each_error_once_and_exits_2_if_any_file_fails() {
     );
     assert_eq!(stderr.matches("target_p").count(), 1, "{stderr}");
     assert!(stderr.contains("1 of 2 hardware file(s) invalid"), "{stderr}");
-    let out = psoc(&["hw", "validate", "/nonexistent/model.json"]);
+    let out = psoc_in_root(&["hw", "validate", "/nonexistent/model.json"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/model.json: cannot read"));
 }
 
 #[test]
 fn show_rejects_a_bad_file_with_exit_2() {
-    let bad = root().join("tests/hw-corpus/truncated.json");
-    let out = psoc(&["hw", "show", bad.to_str().unwrap(), "--json"]);
+    let bad = root().join("tests/data/hw-corpus/truncated.json");
+    let out = psoc_in_root(&["hw", "show", bad.to_str().unwrap(), "--json"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(out.stdout.is_empty());
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -369,7 +363,7 @@ fn fast_mode_reports_the_quantised_p_and_exact_mode_does_not() {
 fn sweep_keep_gives_the_energy_probability_curve() {
     let d = tempfile::tempdir().unwrap();
     let f = |n: &str| format!("{}/hw-models/{n}", env!("CARGO_MANIFEST_DIR"));
-    let o = psoc(&[
+    let o = psoc_in_root(&[
         "hw",
         "sweep-keep",
         &f("pcmos-sa1100.json"),
@@ -419,7 +413,7 @@ fn sweep_keep_gives_the_energy_probability_curve() {
     for n in ["keep_energy.csv", "keep_energy.svg", "keep_switch_energy.svg"] {
         assert!(d.path().join(n).exists(), "{n}");
     }
-    let o = psoc(&[
+    let o = psoc_in_root(&[
         "hw",
         "sweep-keep",
         &f("cmos-lfsr.json"),

@@ -1,20 +1,22 @@
-//! The malformed-file corpus: every file in `tests/hw-corpus/` is a broken `psoc-hw/1` model
+//! The malformed-file corpus: every file in `tests/data/hw-corpus/` is a broken `psoc-hw/1` model
 //! (one fault each: wrong types, missing fields, unknown keys, unreachable p, negative energies,
 //! zero clocks, NaN/Infinity tokens, overflowing numbers, huge lane counts, contradictory
 //! sections, truncated JSON, non-UTF-8 bytes …). `psoc hw validate` must reject each with exit
 //! code 2, an `error:` message that names the file and the field (the substring listed in
-//! `tests/hw-corpus/expected.txt`), and no panic.
+//! `tests/data/hw-corpus/expected.txt`), and no panic.
 
+mod common;
+use common::psoc_cmd;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn corpus_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/hw-corpus")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/hw-corpus")
 }
 
 fn validate(files: &[&Path]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
+    psoc_cmd()
         .arg("hw")
         .arg("validate")
         .args(files)

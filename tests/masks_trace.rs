@@ -2,11 +2,12 @@
 //! is detected with a message naming it; replay serves the recorded bits, and running out of
 //! them is an error unless wrapping; the CLI's exit codes.
 
+mod common;
+use common::psoc_cmd;
 use psoc::cli::masks::{self, DumpFormat, SourceArgs};
 use psoc::mask::trace::{self, TraceHeader, read_trace, verify_trace};
 use psoc::mask::{Ideal, MaskSource, MaskVec, Replay};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn ideal_args(keep: f64, seed: u64, lanes: Option<u32>) -> SourceArgs {
     SourceArgs {
@@ -211,15 +212,11 @@ fn a_header_claiming_a_huge_payload_is_rejected_by_size() {
     );
 }
 
-fn psoc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-}
-
 #[test]
 fn cli_exit_codes() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("x.psmask");
-    let st = psoc()
+    let st = psoc_cmd()
         .args([
             "masks", "record", "--ideal", "--keep", "0.8", "--bits", "65536", "--seed", "1", "-o",
         ])
@@ -229,14 +226,14 @@ fn cli_exit_codes() {
     assert_eq!(st.code(), Some(0));
     // Analysed against its own p: passes (exit 0). Against a wrong p: the binomial test
     // fails (exit 3) and says so.
-    let ok = psoc().args(["masks", "analyze"]).arg(&t).output().unwrap();
+    let ok = psoc_cmd().args(["masks", "analyze"]).arg(&t).output().unwrap();
     assert_eq!(
         ok.status.code(),
         Some(0),
         "{}",
         String::from_utf8_lossy(&ok.stdout)
     );
-    let bad = psoc()
+    let bad = psoc_cmd()
         .args(["masks", "analyze", "--keep", "0.75", "--json"])
         .arg(&t)
         .output()
@@ -278,7 +275,7 @@ fn cli_exit_codes() {
         ],
         vec!["masks", "dump", "/nonexistent.psmask"],
     ] {
-        let o = psoc().args(&args).output().unwrap();
+        let o = psoc_cmd().args(&args).output().unwrap();
         assert_eq!(
             o.status.code(),
             Some(2),
@@ -296,7 +293,7 @@ fn cli_exit_codes() {
     b[n - 10] ^= 1;
     std::fs::write(&t, &b).unwrap();
     let out = dir.path().join("dump.raw");
-    let o = psoc()
+    let o = psoc_cmd()
         .args(["masks", "dump"])
         .arg(&t)
         .arg("-o")
@@ -311,7 +308,7 @@ fn cli_exit_codes() {
 fn cli_replay_source_and_wrap() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("w.psmask");
-    let st = psoc()
+    let st = psoc_cmd()
         .args([
             "masks", "record", "--ideal", "--keep", "0.5", "--bits", "4096", "-o",
         ])
@@ -321,7 +318,7 @@ fn cli_replay_source_and_wrap() {
     assert_eq!(st.code(), Some(0));
     // Copying a trace through --replay gives the same bits.
     let c = dir.path().join("copy.psmask");
-    let st = psoc()
+    let st = psoc_cmd()
         .args(["masks", "record", "--replay"])
         .arg(&t)
         .args(["--bits", "4096", "-o"])
@@ -331,7 +328,7 @@ fn cli_replay_source_and_wrap() {
     assert_eq!(st.code(), Some(0));
     assert_eq!(read_trace(&t).unwrap().1, read_trace(&c).unwrap().1);
     // Asking for more bits than the trace holds: a clear error, unless --wrap.
-    let o = psoc()
+    let o = psoc_cmd()
         .args(["masks", "record", "--replay"])
         .arg(&t)
         .args(["--bits", "5000", "-o"])
@@ -346,7 +343,7 @@ fn cli_replay_source_and_wrap() {
     );
     assert!(!dir.path().join("long.psmask").exists(), "no partial output");
     let long = dir.path().join("long2.psmask");
-    let st = psoc()
+    let st = psoc_cmd()
         .args(["masks", "record", "--wrap", "--replay"])
         .arg(&t)
         .args(["--bits", "5000", "-o"])

@@ -8,29 +8,12 @@
 //! run record whose architecture was edited after the run is refused, naming file and field;
 //! a bad study argument is refused before any file is written.
 
+mod common;
+use common::{ok, psoc};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn psoc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 fn json(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
@@ -43,7 +26,7 @@ fn run_grid(dir: &Path) -> PathBuf {
   "base": {{ "algo": "ddpg", "env": "PointMass", "epochs": 2, "dropout_at": "input", "keep": 0.8, "host": "float",
             "ddpg": {{ "epoch_length": 200, "min_pool_size": 200, "eval_samples": 200 }} }},
   "axes": {{ "masks": ["ideal", "hw:{ROOT}/hw-models/pcmos-sa1100.json",
-                       "hw:{ROOT}/docs/experiments/hw/tolerance/sa1100-offset-100mv.json"],
+                       "hw:{ROOT}/tests/data/hw/sa1100-offset-100mv.json"],
              "seed": [1, 2, 3] }} }}"#
     );
     std::fs::write(dir.join("grid.json"), g).unwrap();

@@ -4,6 +4,8 @@
 //! folder never run a run twice; a dead runner's lock blocks no one; a failed run is marked
 //! and the others go on; and, where Slurm is installed, a job array gives the same results.
 
+mod common;
+use common::{ok, psoc, psoc_cmd};
 use psoc::train::progress;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -11,24 +13,6 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 const HW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/hw-models/pcmos-sa1100.json");
-
-fn psoc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// progress.csv rows without the wall clock.
 fn rows(dir: &Path) -> Vec<String> {
@@ -187,7 +171,7 @@ fn sweep_runs_equal_train_runs_and_planning_is_idempotent() {
 
 /// Start `sweep run` in the background.
 fn spawn_run(cwd: &Path, extra: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
+    psoc_cmd()
         .args(["sweep", "run", "sw", "--plain"])
         .args(extra)
         .current_dir(cwd)
@@ -404,7 +388,7 @@ fn a_slurm_array_equals_a_local_run() {
         return;
     };
     let with_conf = |args: &[&str], cwd: &Path| -> Output {
-        Command::new(env!("CARGO_BIN_EXE_psoc"))
+        psoc_cmd()
             .args(args)
             .current_dir(cwd)
             .env("SLURM_CONF", &slurm.conf)

@@ -3,10 +3,11 @@
 //! same results as sequential runs. On PointMass, so no MuJoCo is needed; the hardware
 //! mask source and the fixed-point host are on, so their state is covered too.
 
+mod common;
+use common::psoc_cmd;
 use psoc::train::{self, Reporter, TrainConfig, progress};
 use serde_json::json;
 use std::path::Path;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 const HW: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/hw-models/pcmos-sa1100.json");
@@ -100,10 +101,9 @@ fn same_seed_gives_identical_progress() {
 
 #[test]
 fn killed_and_resumed_run_equals_uninterrupted_run() {
-    let bin = env!("CARGO_BIN_EXE_psoc");
     let epochs = 40;
     let full = tempfile::tempdir().unwrap();
-    let st = Command::new(bin)
+    let st = psoc_cmd()
         .args(ddpg_args(epochs))
         .arg("--out")
         .arg(full.path().join("r"))
@@ -113,7 +113,7 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
 
     let cut = tempfile::tempdir().unwrap();
     let dir = cut.path().join("r");
-    let mut child = Command::new(bin)
+    let mut child = psoc_cmd()
         .args(ddpg_args(epochs))
         .arg("--out")
         .arg(&dir)
@@ -138,7 +138,7 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
         done >= 5 && done < epochs,
         "the kill came at {done} of {epochs} epochs; the test needs a run in progress"
     );
-    let st = Command::new(bin)
+    let st = psoc_cmd()
         .args(["train", "--resume"])
         .arg(&dir)
         .arg("--plain")
@@ -151,7 +151,7 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
         "resumed run differs (killed after {done} epochs)"
     );
     // A finished run resumes to itself.
-    let st = Command::new(bin)
+    let st = psoc_cmd()
         .args(["train", "--resume"])
         .arg(&dir)
         .output()
@@ -162,12 +162,11 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
 
 #[test]
 fn parallel_jobs_equal_sequential_runs() {
-    let bin = env!("CARGO_BIN_EXE_psoc");
     let par = tempfile::tempdir().unwrap();
     let mut args = ddpg_args(3);
     let i = args.iter().position(|a| a == "11").unwrap();
     args[i] = "3,4".into();
-    let st = Command::new(bin)
+    let st = psoc_cmd()
         .args(&args)
         .args(["--jobs", "2", "--out"])
         .arg(par.path().join("p"))
@@ -178,7 +177,7 @@ fn parallel_jobs_equal_sequential_runs() {
         let seq = tempfile::tempdir().unwrap();
         let mut a = ddpg_args(3);
         a[i] = s.into();
-        let st = Command::new(bin)
+        let st = psoc_cmd()
             .args(&a)
             .arg("--out")
             .arg(seq.path().join("s"))
@@ -195,7 +194,6 @@ fn parallel_jobs_equal_sequential_runs() {
 
 #[test]
 fn bad_settings_exit_2_naming_the_field() {
-    let bin = env!("CARGO_BIN_EXE_psoc");
     let d = tempfile::tempdir().unwrap();
     for (flag, val, want) in [
         ("--keep", "1.5", "keep"),
@@ -209,7 +207,7 @@ fn bad_settings_exit_2_naming_the_field() {
         } else {
             vec!["--env", "PointMass"]
         };
-        let st = Command::new(bin)
+        let st = psoc_cmd()
             .arg("train")
             .args(env)
             .args(["--epochs", "1", flag, val, "--out"])
@@ -259,11 +257,10 @@ fn trace_masks_continue_across_a_resume() {
     // Masks from a recorded trace: a run stopped after 2 epochs (its config then extended to 4
     // and resumed) must read the trace on from where it stopped, so its rows equal those of
     // an uninterrupted 4-epoch run; and a trace too short for the run is a clear error.
-    let bin = env!("CARGO_BIN_EXE_psoc");
     let d = tempfile::tempdir().unwrap();
     let trace = d.path().join("m.psmask");
     let rec = |bits: &str, path: &Path| {
-        let st = Command::new(bin)
+        let st = psoc_cmd()
             .args([
                 "masks", "record", "--ideal", "--keep", "0.8", "--bits", bits, "--seed", "3", "-o",
             ])

@@ -1,16 +1,28 @@
-//! Helpers the integration tests share: run the built `psoc` binary in a folder, and insist
-//! that it succeeded.
+//! Helpers the integration tests share: run the built `psoc` binary, insist that it succeeded,
+//! or that it refused bad input the way every command must (exit 2, the field named, no panic).
+
+// Each test binary compiles its own copy of this module and uses only some of its helpers.
+#![allow(dead_code)]
 
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// The crate root, where `hw-models/`, `docs/` and `tests/data/` are found.
+pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// A `psoc` command to finish with arguments, environment and working folder.
+pub fn psoc_cmd() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_psoc"))
+}
+
 /// Run `psoc ARGS` in `cwd`.
 pub fn psoc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_psoc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
+    psoc_cmd().args(args).current_dir(cwd).output().unwrap()
+}
+
+/// Run `psoc ARGS` in the crate root.
+pub fn psoc_in_root(args: &[&str]) -> Output {
+    psoc(args, Path::new(ROOT))
 }
 
 /// Its stdout, after asserting a zero exit (the message shows stderr).
@@ -22,4 +34,14 @@ pub fn ok(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Assert exit code 2, no panic, and a message on stderr containing every one of `needles`.
+pub fn bad(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
 }
