@@ -8,8 +8,9 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use psoc::chip::bank::{LaneBank, LaneEvents};
-use psoc::chip::coprocessor::{CoprocPrices, Soc};
 use psoc::chip::ledger::Entry;
+use psoc::chip::prices::CoprocPrices;
+use psoc::chip::soc::Soc;
 use psoc::hw::HwModel;
 use std::hint::black_box;
 use std::path::Path;

@@ -5,8 +5,9 @@ mod common;
 use common::psoc_in_root;
 use psoc::chip::bank::{LaneBank, LaneEvents};
 use psoc::chip::clock::ClockRatio;
-use psoc::chip::coprocessor::{CoprocPrices, Soc};
 use psoc::chip::ledger::{Entry, Ledger};
+use psoc::chip::prices::CoprocPrices;
+use psoc::chip::soc::Soc;
 use psoc::hw::HwModel;
 use serde_json::{Value, json};
 

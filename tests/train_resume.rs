@@ -151,11 +151,7 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
         "resumed run differs (killed after {done} epochs)"
     );
     // A finished run resumes to itself.
-    let st = psoc_cmd()
-        .args(["train", "--resume"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let st = psoc_cmd().args(["train", "--resume"]).arg(&dir).output().unwrap();
     assert!(st.status.success());
     assert_eq!(rows(&dir).len(), epochs);
 }

@@ -114,3 +114,22 @@ impl ClockRatio {
         v.min(u64::MAX as u128) as u64
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clock_ratio_reduces_and_rounds_up() {
+        let r = ClockRatio::new(100e6, 206e6).unwrap();
+        assert_eq!((r.num, r.den), (50, 103));
+        // host_cycle_of is the inverse of coproc_cycles_by: the first n with ⌊n·num/den⌋ ≥ c.
+        for c in 0..500u64 {
+            let n = r.host_cycle_of(c);
+            assert!(r.coproc_cycles_by(n) >= c);
+            assert!(n == 0 || r.coproc_cycles_by(n - 1) < c);
+        }
+        assert!(ClockRatio::new(0.0, 1.0).is_err());
+        assert!(ClockRatio::new(1.0, f64::NAN).is_err());
+    }
+}

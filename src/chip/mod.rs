@@ -9,29 +9,37 @@
 //! * [`factory`]: the bank an architecture describes;
 //! * [`clock`]: the host and coprocessor clocks on one exact integer time base;
 //! * [`ledger`]: the named-entry energy and event ledger, and its table;
-//! * [`coprocessor`]: the coprocessor (word register, FIFO, clock gating, bus) and [`Soc`],
-//!   the host's view of it (or the software baseline);
+//! * [`prices`]: the energy of every coprocessor event, from the file and the operating point;
+//! * [`bitring`]: bit queues over words (the FIFO ring, the look-ahead buffer);
+//! * [`coprocessor`]: the coprocessor (word register, FIFO, clock gating, bus) and the keep p
+//!   a model runs at;
+//! * [`soc`]: [`Soc`], the host's view of its bits: a coprocessor or the software baseline;
 //! * [`vcd`]: IEEE 1364 waveforms of a run;
 //! * [`resolved`]: the derived view of a model, computed with these same models, so that
-//!   `psoc hw show` prints exactly what the simulator uses.
+//!   `psoc hw show` prints exactly what the simulator uses; [`resolved_text`]: its table.
 //!
 //! Offers the rooms above [`Soc`] (the "host asks for n bits" interface), its [`Ledger`],
 //! the banks, and the resolved view. Depends on `hw`, `rng` and `physics`.
 
 pub mod bank;
+pub mod bitring;
 pub mod clock;
 pub mod coprocessor;
 pub mod factory;
 pub mod ledger;
 pub mod lfsr;
 pub mod pcmos;
+pub mod prices;
 pub mod resolved;
+pub mod resolved_text;
+pub mod soc;
 pub mod switch;
 pub mod vcd;
 
 pub use bank::{LaneBank, LaneEvents};
 pub use clock::ClockRatio;
-pub use coprocessor::{Coprocessor, DEFAULT_KEEP_P, Soc, SupplyStats, resolve_keep_p};
+pub use coprocessor::{Coprocessor, DEFAULT_KEEP_P, SupplyStats, resolve_keep_p};
 pub use factory::{build_bank, operating_point};
 pub use ledger::{Entry, Ledger, ledger_table};
+pub use soc::Soc;
 pub use switch::OperatingPoint;

@@ -1,6 +1,6 @@
 //! VCD waveforms (IEEE 1364 value change dump) of a coprocessor run, for GTKWave.
 //!
-//! A [`VcdRecorder`] is handed to [`crate::chip::coprocessor::Soc::start_trace`]; the coprocessor
+//! A [`VcdRecorder`] is handed to [`crate::chip::soc::Soc::start_trace`]; the coprocessor
 //! then runs cycle by cycle and reports each cycle, each host stall and each bus transfer. The
 //! dump (`$timescale 1ps`) is written to the recorder's sink as the run goes: events are held
 //! only until no later report can precede them (the host promises, at the end of each of its

@@ -142,7 +142,7 @@ fn file_stem(name: &str) -> String {
     }
 }
 
-/// The keep p an architecture's resolved view is computed at (as [`crate::chip::coprocessor::Soc::new`] runs it).
+/// The keep p an architecture's resolved view is computed at (as [`crate::chip::soc::Soc::new`] runs it).
 fn resolved_keep(model: &HwModel, keep: Option<f64>) -> Result<Option<f64>> {
     Ok(match model.mask_generator.kind {
         GenKind::Pcmos => keep,

@@ -103,7 +103,7 @@ fn show(file: Option<&std::path::Path>, keep: Option<f64>, json: bool) -> Result
             .map_err(|e| Error::internal(format!("serialising the resolved model: {e}")))?;
         println!("{s}");
     } else {
-        print!("{}", crate::chip::resolved::render_text(&resolved));
+        print!("{}", crate::chip::resolved_text::render_text(&resolved));
     }
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! `psoc simulate`: run the coprocessor against a synthetic host demand and print the ledger.
 
-use crate::chip::coprocessor::Soc;
+use crate::chip::soc::Soc;
 use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
 use crate::hw::HwModel;

@@ -26,8 +26,8 @@
 //! F = random bits per sample / deterministic host cycles per sample.
 
 use super::gamma::{Eq5Terms, measured_gamma, predicted_gamma};
-use crate::chip::coprocessor::Soc;
 use crate::chip::ledger::Ledger;
+use crate::chip::soc::Soc;
 use crate::error::{Error, Result};
 use crate::hw::{GenKind, HwModel};
 use serde::{Deserialize, Serialize};
@@ -260,7 +260,7 @@ pub struct SamplerCost {
 
 /// The seed of supply `k`: SplitMix64 of (seed, k), so supplies draw unrelated streams.
 fn supply_seed(seed: u64, k: u64) -> u64 {
-    use crate::rng::seed::{mix64, GOLDEN_GAMMA};
+    use crate::rng::seed::{GOLDEN_GAMMA, mix64};
     mix64(seed ^ k.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA))
 }
 

@@ -4,8 +4,9 @@
 //! its flux F = B/H, the analogue of the paper's Figure 5.
 
 use super::gamma::{Eq5Terms, measured_gamma, predicted_gamma};
-use crate::chip::coprocessor::{Soc, SupplyStats};
+use crate::chip::coprocessor::SupplyStats;
 use crate::chip::ledger::Ledger;
+use crate::chip::soc::Soc;
 use crate::error::{Error, Result};
 use crate::hw::{GenKind, HwModel};
 use serde::Serialize;

@@ -1,5 +1,5 @@
 //! The hardware mask source: bits from the cycle-level coprocessor of an architecture
-//! ([`crate::chip::coprocessor::Soc`], the "host asks for n bits" interface), whose ledger records
+//! ([`crate::chip::soc::Soc`], the "host asks for n bits" interface), whose ledger records
 //! what every mask cost — switch evaluations, latch, noise source, FIFO, bus, leakage, and
 //! the host's stall and bus-wait cycles.
 //!
@@ -10,8 +10,8 @@
 //! bad-input error from the constructor.
 
 use super::source::{MaskBits, MaskSource};
-use crate::chip::coprocessor::Soc;
 use crate::chip::ledger::Ledger;
+use crate::chip::soc::Soc;
 use crate::error::Result;
 use crate::hw::{GenKind, HwModel};
 use bitvec::domain::Domain;

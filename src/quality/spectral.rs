@@ -11,9 +11,9 @@
 use super::bits::Bits;
 use super::null::{self, NullKind};
 use super::verdict::TestResult;
+use crate::physics::erfc;
 use realfft::{RealFftPlanner, RealToComplex};
 use serde_json::json;
-use crate::physics::erfc;
 use std::sync::Arc;
 
 /// Bits per transformed block m (a power of two for the FFT).

@@ -4,7 +4,7 @@
 //! everything it costs accounted in a ledger.
 //!
 //! Accounting. `fixed` + `hw:` masks: the host and the coprocessor share one time base (the
-//! hardware source's [`crate::chip::coprocessor::Soc`]): each forward pass takes its mask bits
+//! hardware source's [`crate::chip::soc::Soc`]): each forward pass takes its mask bits
 //! (stalling on an empty FIFO) and then hands its cycles to the source
 //! ([`MaskSource::host_compute`]), whose coprocessor refills meanwhile; MACs and memory reads
 //! are posted beside. `fixed` + ideal or trace masks: only the host's forward cost (the bits

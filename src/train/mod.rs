@@ -2,7 +2,10 @@
 //!
 //! * [`config`]: the settings, in layers (defaults, file, flags), validated;
 //! * [`run`]: one run from its settings to its folder (`config.json`, `progress.csv`,
-//!   checkpoints), epochs, exact resume, divergence stop, parallel seeds;
+//!   checkpoints), exact resume, divergence stop, parallel seeds;
+//! * [`epoch_ddpg`], [`epoch_trpo`]: one epoch (iteration) of each algorithm;
+//! * [`columns`]: the schemas of `progress.csv`;
+//! * [`reporter`]: the progress bar or lines a run shows its user;
 //! * [`acting`]: the acting path (mask source, fixed-point or float actor, ledger);
 //! * [`calibration`]: the fixed host's calibration set (`auto` formats), carried across epochs;
 //! * [`hostlog`]: `host-formats.jsonl`, the host's formats, overflows and errors per epoch;
@@ -15,12 +18,18 @@
 
 pub mod acting;
 pub mod calibration;
+pub mod columns;
 pub mod config;
+pub mod epoch_ddpg;
+pub mod epoch_trpo;
 pub mod hostlog;
 pub mod progress;
+pub mod reporter;
 pub mod run;
 pub mod signature;
 pub mod sources;
 
+pub use columns::*;
 pub use config::{Algo, EvalSize, Evaluation, HostKind, MaskSpec, TrainConfig};
+pub use reporter::Reporter;
 pub use run::*;

@@ -37,25 +37,23 @@
 
 use super::acting::{Acting, MaskPlan};
 use super::calibration::Calibration;
+use super::columns::columns;
 use super::config::{Algo, EvalSize, HostKind, MaskSpec, TrainConfig};
 use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
+use super::reporter::Reporter;
 use crate::env::Env;
 use crate::error::{Error, Result};
-use crate::rng::seed::splitmix64;
 use crate::hw::FormatMode;
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, Replay, StreamId};
 use crate::nn::{Dropout, Masks, Mlp, Tape, parse_positions};
 use crate::rl::baseline::LinearFeatureBaseline;
 use crate::rl::checkpoint::{Reader, Writer};
-use crate::rl::ddpg::{Ddpg, UpdateStats, check_all_finite, scale_action, weight_sq};
-use crate::rl::ou::OuNoise;
-use crate::rl::replay::{Batch, ReplayPool};
-use crate::rl::trpo::{Samples, Trpo, gae};
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rand::{RngExt, SeedableRng};
-use rand_distr::StandardNormal;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use crate::rl::ddpg::{Ddpg, check_all_finite, scale_action};
+use crate::rl::replay::ReplayPool;
+use crate::rl::trpo::Trpo;
+use crate::rng::seed::splitmix64;
+use indicatif::MultiProgress;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -64,7 +62,7 @@ use std::time::Instant;
 pub const TRAIN_ENVS: [&str; 4] = crate::env::TASKS;
 
 /// Random streams of an epoch (the third argument of [`derive_seed`]).
-mod stream {
+pub(super) mod stream {
     pub const ENV: u64 = 1;
     pub const EVAL_ENV: u64 = 2;
     pub const OU: u64 = 3;
@@ -78,7 +76,7 @@ mod stream {
 
 /// A seed for stream `stream` of epoch `epoch` of a run seeded `seed` (SplitMix64 mixing,
 /// so nearby inputs give unrelated seeds).
-fn derive_seed(seed: u64, epoch: u64, stream: u64) -> u64 {
+pub(super) fn derive_seed(seed: u64, epoch: u64, stream: u64) -> u64 {
     let mut z = seed;
     for v in [epoch, stream] {
         z = splitmix64(z ^ splitmix64(v.wrapping_add(0x632b_e59b_d9b4_e019)));
@@ -91,93 +89,6 @@ pub fn make_env(name: &str) -> Result<Box<dyn Env + Send>> {
     crate::env::make_task(name)
 }
 
-/// How a run reports its epochs to the user: a progress bar (indicatif) on a terminal, plain
-/// lines otherwise (or when asked), nothing in tests.
-#[derive(Debug, Clone)]
-pub struct Reporter {
-    /// Prefix of each line (e.g. `seed 3`); empty for a single run.
-    pub label: String,
-    /// Print nothing.
-    pub quiet: bool,
-    /// The bar, on a terminal.
-    bar: Option<ProgressBar>,
-}
-
-impl Reporter {
-    /// A bar when stderr is a terminal and `plain` is false, else plain lines.
-    pub fn auto(label: &str, plain: bool) -> Reporter {
-        let tty = !plain && std::io::stderr().is_terminal();
-        Reporter {
-            label: label.to_string(),
-            quiet: false,
-            bar: tty.then(|| Self::new_bar(label)),
-        }
-    }
-
-    /// Plain lines on stderr, one per epoch.
-    pub fn plain(label: &str) -> Reporter {
-        Reporter::auto(label, true)
-    }
-
-    /// One bar of several drawn together (parallel runs on a terminal).
-    pub fn in_group(label: &str, group: &MultiProgress) -> Reporter {
-        Reporter {
-            label: label.to_string(),
-            quiet: false,
-            bar: Some(group.add(Self::new_bar(label))),
-        }
-    }
-
-    /// A silent reporter (tests).
-    pub fn quiet() -> Reporter {
-        Reporter {
-            label: String::new(),
-            quiet: true,
-            bar: None,
-        }
-    }
-
-    fn new_bar(label: &str) -> ProgressBar {
-        let bar = ProgressBar::hidden();
-        let style =
-            ProgressStyle::with_template("{prefix}[{bar:30}] epoch {pos}/{len} {msg} ({elapsed}, eta {eta})")
-                .expect("valid template")
-                .progress_chars("#>-");
-        bar.set_style(style);
-        if !label.is_empty() {
-            bar.set_prefix(format!("[{label}] "));
-        }
-        bar
-    }
-
-    fn epoch(&self, epoch: usize, total: usize, ret: f64, steps_per_s: f64) {
-        if self.quiet {
-            return;
-        }
-        match &self.bar {
-            Some(bar) => {
-                if bar.is_hidden() {
-                    bar.set_draw_target(ProgressDrawTarget::stderr());
-                }
-                bar.set_length(total as u64);
-                bar.set_position(epoch as u64);
-                bar.set_message(format!("return {ret:>9.2}  {steps_per_s:>7.0} steps/s"));
-                if epoch == total {
-                    bar.finish();
-                }
-            }
-            None => {
-                let pre = if self.label.is_empty() {
-                    String::new()
-                } else {
-                    format!("[{}] ", self.label)
-                };
-                eprintln!("{pre}epoch {epoch}/{total}: AverageReturn {ret:.3}, {steps_per_s:.0} env steps/s");
-            }
-        }
-    }
-}
-
 /// What a finished run reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
@@ -188,7 +99,7 @@ pub struct RunSummary {
 }
 
 /// The learner and what carries over between epochs.
-enum Learner {
+pub(super) enum Learner {
     Ddpg {
         ddpg: Box<Ddpg>,
         pool: Box<ReplayPool>,
@@ -201,131 +112,36 @@ enum Learner {
 }
 
 /// A run in progress.
-struct Run {
-    cfg: TrainConfig,
-    out: PathBuf,
-    plan: MaskPlan,
-    dropout: Option<Dropout>,
-    env: Box<dyn Env + Send>,
-    eval_env: Box<dyn Env + Send>,
-    learner: Learner,
+pub(super) struct Run {
+    pub(super) cfg: TrainConfig,
+    pub(super) out: PathBuf,
+    pub(super) plan: MaskPlan,
+    pub(super) dropout: Option<Dropout>,
+    pub(super) env: Box<dyn Env + Send>,
+    pub(super) eval_env: Box<dyn Env + Send>,
+    pub(super) learner: Learner,
     /// Epochs finished.
-    epoch: usize,
-    env_steps: u64,
-    updates: u64,
-    wall_s: f64,
+    pub(super) epoch: usize,
+    pub(super) env_steps: u64,
+    pub(super) updates: u64,
+    pub(super) wall_s: f64,
     /// Trace masks: bits read so far (a trace continues across epochs).
-    trace_bits: u64,
-    trace: Option<Box<dyn MaskSource>>,
-    progress: Progress,
+    pub(super) trace_bits: u64,
+    pub(super) trace: Option<Box<dyn MaskSource>>,
+    pub(super) progress: Progress,
     /// The fixed host's calibration set (`auto` formats only), carried across epochs.
-    calibration: Option<Calibration>,
-    host_log: HostLog,
+    pub(super) calibration: Option<Calibration>,
+    pub(super) host_log: HostLog,
     /// The host's record of the epoch just run, written beside its progress row.
-    host_epoch: Option<HostEpoch>,
-}
-
-/// DDPG's columns.
-pub const DDPG_COLUMNS: [&str; 26] = [
-    "Epoch",
-    "Iteration",
-    "AverageReturn",
-    "StdReturn",
-    "MaxReturn",
-    "MinReturn",
-    "AverageDiscountedReturn",
-    "AverageEsReturn",
-    "StdEsReturn",
-    "MaxEsReturn",
-    "MinEsReturn",
-    "NumEsTrajs",
-    "AverageQLoss",
-    "AveragePolicySurr",
-    "AverageQ",
-    "AverageAbsQ",
-    "AverageY",
-    "AverageAbsY",
-    "AverageAbsQYDiff",
-    "AverageAction",
-    "PolicyRegParamNorm",
-    "QFunRegParamNorm",
-    "EnvSteps",
-    "WallSeconds",
-    "acting_energy_j",
-    "acting_time_s",
-];
-/// TRPO's columns.
-pub const TRPO_COLUMNS: [&str; 25] = [
-    "Iteration",
-    "AverageReturn",
-    "StdReturn",
-    "MaxReturn",
-    "MinReturn",
-    "AverageDiscountedReturn",
-    "NumTrajs",
-    "ExplainedVariance",
-    "Entropy",
-    "Perplexity",
-    "AveragePolicyStd",
-    "LossBefore",
-    "LossAfter",
-    "MeanKLBefore",
-    "MeanKL",
-    "dLoss",
-    "LineSearchAccepted",
-    "LineSearchSteps",
-    "AverageAction",
-    "EnvSteps",
-    "WallSeconds",
-    "acting_energy_j",
-    "acting_time_s",
-    "acting_stall_fraction",
-    "HostSaturations",
-];
-
-/// The acting path's mask-bit share of `acting_energy_j` and `acting_time_s`
-/// ([`crate::chip::Ledger::mask_energy_j`], [`crate::chip::Ledger::mask_time_s`]).
-pub const MASK_COLUMNS: [&str; 2] = ["acting_mask_energy_j", "acting_mask_time_s"];
-
-/// The evaluation's columns (`TrainConfig::evaluation`): TRPO's deterministic, dropout-off
-/// evaluation (DDPG's is its `AverageReturn …`), the number of evaluation paths and the
-/// environment steps the evaluation took in the epoch (not counted in `EnvSteps`). NaN
-/// (returns) and 0 (counts) in epochs without an evaluation.
-pub const TRPO_EVAL_COLUMNS: [&str; 4] = [
-    "EvalAverageReturn",
-    "EvalStdReturn",
-    "EvalNumTrajs",
-    "EvalEnvSteps",
-];
-/// DDPG's evaluation counts (its returns are `AverageReturn …`).
-pub const DDPG_EVAL_COLUMNS: [&str; 2] = ["EvalNumTrajs", "EvalEnvSteps"];
-
-/// Every column of a run's progress.csv, in order.
-pub fn columns(algo: Algo) -> Vec<&'static str> {
-    match algo {
-        Algo::Ddpg => {
-            let mut c = DDPG_COLUMNS.to_vec();
-            c.push("acting_stall_fraction");
-            c.push("HostSaturations");
-            c.extend(MASK_COLUMNS);
-            c.extend(DDPG_EVAL_COLUMNS);
-            c
-        }
-        Algo::Trpo => {
-            let mut c = TRPO_COLUMNS.to_vec();
-            c.extend(MASK_COLUMNS);
-            c.extend(TRPO_EVAL_COLUMNS);
-            c
-        }
-    }
+    pub(super) host_epoch: Option<HostEpoch>,
 }
 
 /// One evaluation: the undiscounted and discounted return of each path, and its steps.
 #[derive(Debug, Default)]
-struct Evaluated {
-    returns: Vec<f64>,
-    discounted: Vec<f64>,
-    steps: usize,
+pub(super) struct Evaluated {
+    pub(super) returns: Vec<f64>,
+    pub(super) discounted: Vec<f64>,
+    pub(super) steps: usize,
 }
 
 /// Start a new run of `cfg` in `out` (created; must not already hold a run).
@@ -431,7 +247,7 @@ pub fn run_many(
         .collect()
 }
 
-fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
+pub(super) fn stats(v: &[f64]) -> (f64, f64, f64, f64) {
     if v.is_empty() {
         return (f64::NAN, f64::NAN, f64::NAN, f64::NAN);
     }
@@ -630,7 +446,7 @@ impl Run {
     }
 
     /// Mask source of stream `which` of epoch `e` (ideal or a coprocessor instance).
-    fn source(&self, e: u64, which: u64) -> Result<Box<dyn MaskSource>> {
+    pub(super) fn source(&self, e: u64, which: u64) -> Result<Box<dyn MaskSource>> {
         let keep = self.cfg.keep;
         let seed = derive_seed(self.cfg.seed, e, which);
         Ok(match &self.plan.spec {
@@ -644,7 +460,7 @@ impl Run {
         })
     }
 
-    fn acting(&mut self, net: &Mlp, e: u64) -> Result<Acting> {
+    pub(super) fn acting(&mut self, net: &Mlp, e: u64) -> Result<Acting> {
         let mut cal = self.calibration.take();
         if let Some(c) = &mut cal
             && c.is_empty()
@@ -669,7 +485,7 @@ impl Run {
 
     /// Take back from an epoch's acting path what outlives it: the host's record of the
     /// epoch, the calibration set, and a trace source with the bits it has read.
-    fn end_acting(&mut self, acting: Acting) {
+    pub(super) fn end_acting(&mut self, acting: Acting) {
         self.host_epoch = acting.host_epoch(self.epoch);
         let drawn = acting.bits_drawn();
         let (src, cal) = acting.into_parts();
@@ -725,7 +541,7 @@ impl Run {
         })
     }
 
-    fn diverged(&self, e: Error) -> Error {
+    pub(super) fn diverged(&self, e: Error) -> Error {
         if e.message.starts_with("diverged") {
             let last = self.epoch - self.epoch % self.cfg.checkpoint_every;
             Error::internal(format!(
@@ -741,7 +557,7 @@ impl Run {
 
     /// The evaluation after epoch `e` (from 0), if the protocol has one there: whole
     /// noise-free, dropout-off paths of the float network `net`, as many as `eval_at` says.
-    fn evaluate(&mut self, net: &Mlp, e: u64, gamma: f64) -> Result<Evaluated> {
+    pub(super) fn evaluate(&mut self, net: &Mlp, e: u64, gamma: f64) -> Result<Evaluated> {
         let mut out = Evaluated::default();
         let done = |out: &Evaluated| match self.cfg.eval_at(e as usize + 1) {
             EvalSize::None => true,
@@ -793,325 +609,6 @@ impl Run {
                 return Ok(out);
             }
         }
-    }
-
-    fn ddpg_epoch(&mut self) -> Result<Vec<f64>> {
-        let e = self.epoch as u64;
-        let seed = self.cfg.seed;
-        let Learner::Ddpg { ddpg, .. } = &self.learner else {
-            unreachable!()
-        };
-        let actor = ddpg.actor.clone();
-        let mut acting = self.acting(&actor, e)?;
-        let learn_src: Box<dyn MaskSource> = match &self.plan.spec {
-            MaskSpec::Trace(_) => Box::new(Ideal::with_stream(
-                self.cfg.keep,
-                16,
-                seed,
-                StreamId {
-                    run: e,
-                    index: stream::LEARN_MASKS,
-                },
-            )?),
-            _ if self.dropout.is_none() => Box::new(Ideal::new(1.0, 0)?),
-            _ => self.source(e, stream::LEARN_MASKS)?,
-        };
-        if let Learner::Ddpg { learn_masks, .. } = &mut self.learner {
-            *learn_masks = Some(learn_src);
-        }
-        let p = self.cfg.ddpg.clone();
-        let (lo, hi) = {
-            let (l, h) = self.env.action_bounds();
-            (l.to_vec(), h.to_vec())
-        };
-        let ad = self.env.action_dim();
-        let mut ou = OuNoise::new(p.ou, ad);
-        let mut rng_ou = Xoshiro256PlusPlus::seed_from_u64(derive_seed(seed, e, stream::OU));
-        let mut rng_mb = Xoshiro256PlusPlus::seed_from_u64(derive_seed(seed, e, stream::MINIBATCH));
-        let (mut obs, _) = self.env.reset(Some(derive_seed(seed, e, stream::ENV)));
-        acting.begin_episode();
-        let mut a = vec![0.0; ad];
-        let mut a_env = vec![0.0; ad];
-        let mut batch = Batch::default();
-        let mut st = UpdateStats::default();
-        let mut es_returns = Vec::new();
-        let mut ep_ret = 0.0;
-        let mut action_sum = 0.0;
-        let requant = self.cfg.requantize_every as u64;
-        for _ in 0..p.epoch_length {
-            let Learner::Ddpg {
-                ddpg,
-                pool,
-                learn_masks,
-            } = &mut self.learner
-            else {
-                unreachable!()
-            };
-            acting.act(&ddpg.actor, &obs, &mut a)?;
-            check_all_finite("actor action", &a)?;
-            if p.ou_noise {
-                let n = ou.sample(&mut rng_ou);
-                for (x, nv) in a.iter_mut().zip(n) {
-                    *x = (*x + nv).clamp(-1.0, 1.0);
-                }
-            }
-            action_sum += a.iter().sum::<f64>() / ad as f64;
-            scale_action(&a, &lo, &hi, &mut a_env);
-            let s = self.env.step(&a_env)?;
-            self.env_steps += 1;
-            pool.add(&obs, &a, s.reward, &s.obs, s.terminated);
-            ep_ret += s.reward;
-            if pool.len() >= p.min_pool_size {
-                for _ in 0..p.n_updates_per_sample {
-                    pool.sample(p.batch_size, &mut rng_mb, &mut batch);
-                    ddpg.update(&batch, learn_masks.as_deref_mut().unwrap(), &mut st)?;
-                    self.updates += 1;
-                    if requant > 0 && self.updates.is_multiple_of(requant) {
-                        acting.sync(&ddpg.actor, self.updates)?;
-                    }
-                }
-            }
-            if s.terminated || s.truncated {
-                es_returns.push(ep_ret);
-                ep_ret = 0.0;
-                obs = self.env.reset(None).0;
-                ou.reset();
-                acting.begin_episode();
-            } else {
-                obs = s.obs;
-            }
-        }
-        let Learner::Ddpg { ddpg, .. } = &self.learner else {
-            unreachable!()
-        };
-        if !ddpg.params_finite() {
-            return Err(Error::internal("diverged: a network parameter is not finite"));
-        }
-        let actor = ddpg.actor.clone();
-        let (pn, qn) = (weight_sq(&ddpg.actor).sqrt(), weight_sq(&ddpg.critic).sqrt());
-        let ledger = acting.ledger();
-        let sat = acting.saturations().total();
-        self.end_acting(acting);
-        let ev = self.evaluate(&actor, e, p.discount)?;
-        let (m, sd, mx, mn) = stats(&ev.returns);
-        let (em, esd, emx, emn) = stats(&es_returns);
-        let n = st.n.max(1) as f64;
-        let ns = st.samples.max(1) as f64;
-        let nan_if = |v: f64| if st.n == 0 { f64::NAN } else { v };
-        Ok(vec![
-            self.epoch as f64,
-            self.epoch as f64,
-            m,
-            sd,
-            mx,
-            mn,
-            stats(&ev.discounted).0,
-            em,
-            esd,
-            emx,
-            emn,
-            es_returns.len() as f64,
-            nan_if(st.qf_loss_sum / n),
-            nan_if(st.policy_surr_sum / n),
-            nan_if(st.q_sum / ns),
-            nan_if(st.abs_q_sum / ns),
-            nan_if(st.y_sum / ns),
-            nan_if(st.abs_y_sum / ns),
-            nan_if(st.abs_qy_diff_sum / ns),
-            action_sum / p.epoch_length as f64,
-            pn,
-            qn,
-            self.env_steps as f64,
-            0.0,
-            ledger.energy_j(),
-            ledger.time_s(),
-            ledger.stall_fraction(),
-            sat as f64,
-            ledger.mask_energy_j(),
-            ledger.mask_time_s(),
-            ev.returns.len() as f64,
-            ev.steps as f64,
-        ])
-    }
-
-    fn trpo_epoch(&mut self) -> Result<Vec<f64>> {
-        let e = self.epoch as u64;
-        let seed = self.cfg.seed;
-        let Learner::Trpo { trpo, .. } = &self.learner else {
-            unreachable!()
-        };
-        let net = trpo.policy.mean.clone();
-        let log_std = trpo.policy.log_std.clone();
-        let p = self.cfg.trpo.clone();
-        let mut acting = self.acting(&net, e)?;
-        let (lo, hi) = {
-            let (l, h) = self.env.action_bounds();
-            (l.to_vec(), h.to_vec())
-        };
-        let (od, ad) = (self.env.obs_dim(), self.env.action_dim());
-        let bits = net.mask_bits_per_sample();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(derive_seed(seed, e, stream::ACT_NOISE));
-        let mut samples = Samples::default();
-        let mut mu = vec![0.0; ad];
-        let mut a = vec![0.0; ad];
-        let mut a_env = vec![0.0; ad];
-        // Per path: start index, rewards, bootstrap observation (None when terminal).
-        let mut paths: Vec<(usize, Vec<f64>, Option<Vec<f64>>)> = Vec::new();
-        let mut steps = 0;
-        let mut first = true;
-        let mut action_sum = 0.0;
-        while steps < p.batch_size {
-            let (mut obs, _) = self.env.reset(if first {
-                Some(derive_seed(seed, e, stream::ENV))
-            } else {
-                None
-            });
-            first = false;
-            acting.begin_episode();
-            let start = samples.obs.len() / od;
-            let mut rewards = Vec::new();
-            let boot = loop {
-                acting.act(&net, &obs, &mut mu)?;
-                check_all_finite("policy mean", &mu)?;
-                for d in 0..ad {
-                    let eps: f64 = rng.sample(StandardNormal);
-                    a[d] = mu[d] + log_std[d].exp() * eps;
-                }
-                action_sum += a.iter().sum::<f64>() / ad as f64;
-                samples.obs.extend_from_slice(&obs);
-                samples.actions.extend_from_slice(&a);
-                if bits > 0 {
-                    samples.masks.extend_from_bitslice(acting.last_mask());
-                }
-                // rllab's normalized env: scale from [−1, 1] and clip to the bounds.
-                for d in 0..ad {
-                    a[d] = a[d].clamp(-1.0, 1.0);
-                }
-                scale_action(&a, &lo, &hi, &mut a_env);
-                let s = self.env.step(&a_env)?;
-                steps += 1;
-                rewards.push(s.reward);
-                if s.terminated {
-                    break None;
-                }
-                if s.truncated {
-                    break Some(s.obs);
-                }
-                obs = s.obs;
-            };
-            paths.push((start, rewards, boot));
-        }
-        self.env_steps += steps as u64;
-        let ledger = acting.ledger();
-        let sat = acting.saturations().total();
-        self.end_acting(acting);
-        let Learner::Trpo { trpo, baseline } = &mut self.learner else {
-            unreachable!()
-        };
-        // Advantages (GAE) with the baseline fitted on earlier iterations.
-        let mut rets_all = Vec::new();
-        let mut preds_all = Vec::new();
-        let mut undisc = Vec::new();
-        let mut disc = Vec::new();
-        let mut v = Vec::new();
-        for (start, rewards, boot) in &paths {
-            let t = rewards.len();
-            let o = &samples.obs[start * od..(start + t) * od];
-            let mut ob = o.to_vec();
-            if let Some(b) = boot {
-                ob.extend_from_slice(b);
-            }
-            baseline.predict(&ob, 0, &mut v);
-            if boot.is_none() {
-                v.push(0.0);
-            }
-            preds_all.extend_from_slice(&v[..t]);
-            gae(
-                rewards,
-                &v,
-                p.discount,
-                p.gae_lambda,
-                &mut samples.advantages,
-                &mut rets_all,
-            );
-            undisc.push(rewards.iter().sum::<f64>());
-            disc.push(rewards.iter().rev().fold(0.0, |acc, r| r + p.discount * acc));
-        }
-        let ev = explained_variance(&preds_all, &rets_all);
-        {
-            let mut it = Vec::new();
-            for (start, rewards, _) in &paths {
-                let t = rewards.len();
-                it.push((
-                    &samples.obs[start * od..(start + t) * od],
-                    &rets_all[*start..start + t],
-                ));
-            }
-            baseline.fit(it.into_iter())?;
-        }
-        if p.center_adv {
-            let (m, sd, _, _) = stats(&samples.advantages);
-            for x in &mut samples.advantages {
-                *x = (*x - m) / (sd + 1e-8);
-            }
-        }
-        let us = trpo.update(&samples)?;
-        if !trpo.policy.flat().iter().all(|x| x.is_finite()) {
-            return Err(Error::internal("diverged: a policy parameter is not finite"));
-        }
-        let (m, sd, mx, mn) = stats(&undisc);
-        let ent = trpo.policy.entropy();
-        let avg_std = trpo.policy.log_std.iter().map(|l| l.exp()).sum::<f64>() / ad as f64;
-        let us_accepted = us.accepted;
-        let policy = trpo.policy.mean.clone();
-        let eval = self.evaluate(&policy, e, p.discount)?;
-        let (em, esd, _, _) = stats(&eval.returns);
-        Ok(vec![
-            self.epoch as f64,
-            m,
-            sd,
-            mx,
-            mn,
-            stats(&disc).0,
-            paths.len() as f64,
-            ev,
-            ent,
-            ent.exp(),
-            avg_std,
-            us.loss_before,
-            us.loss_after,
-            us.mean_kl_before,
-            us.mean_kl,
-            us.loss_before - us.loss_after,
-            us_accepted as u8 as f64,
-            us.backtracks as f64,
-            action_sum / steps as f64,
-            self.env_steps as f64,
-            0.0,
-            ledger.energy_j(),
-            ledger.time_s(),
-            ledger.stall_fraction(),
-            sat as f64,
-            ledger.mask_energy_j(),
-            ledger.mask_time_s(),
-            em,
-            esd,
-            eval.returns.len() as f64,
-            eval.steps as f64,
-        ])
-    }
-}
-
-/// 1 − Var(returns − predictions)/Var(returns) (rllab's `explained_variance_1d`; 1 when
-/// the returns are constant and predicted exactly, 0 when they are constant but not).
-fn explained_variance(pred: &[f64], y: &[f64]) -> f64 {
-    let (_, sy, _, _) = stats(y);
-    let d: Vec<f64> = y.iter().zip(pred).map(|(a, b)| a - b).collect();
-    let (_, sd, _, _) = stats(&d);
-    if sy * sy < 1e-8 {
-        if sd * sd < 1e-8 { 1.0 } else { 0.0 }
-    } else {
-        1.0 - (sd * sd) / (sy * sy)
     }
 }
 

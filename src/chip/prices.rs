@@ -1,0 +1,132 @@
+//! The price of every coprocessor event, from the hardware file and the switch's operating
+//! point: the energy table [`CoprocPrices`] that the coprocessor charges its [`Ledger`]
+//! entries from. A missing energy number is an error when the table is built, never a zero.
+//!
+//! [`Ledger`]: super::ledger::Ledger
+
+use crate::chip::switch::OperatingPoint;
+use crate::error::{Error, Result};
+use crate::hw::{Activity, GenKind, HwModel};
+use serde::Serialize;
+
+/// What kind of lanes the prices are for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LaneKind {
+    /// PCMOS switches: switched capacitance, latch, noise source.
+    Pcmos,
+    /// LFSR + comparator lanes.
+    Lfsr,
+}
+
+/// The price of every coprocessor event, J (from the hardware file and the operating point).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CoprocPrices {
+    pub kind: LaneKind,
+    /// PCMOS: C·Vdd², J, drawn per evaluation (`dynamic`) or per 0→1 output transition
+    /// (`static`). Unused for LFSR lanes.
+    pub switch_energy_j: f64,
+    /// PCMOS activity model: true = static (priced per rising transition).
+    pub static_activity: bool,
+    /// PCMOS sampling latch, J per evaluation.
+    pub latch_energy_j: f64,
+    /// PCMOS noise source, J per active coprocessor cycle (power / f_c).
+    pub noise_source_energy_per_cycle_j: f64,
+    /// LFSR, J per single-bit step.
+    pub lfsr_step_energy_j: f64,
+    /// LFSR single-bit steps per mask bit (from the bank's event counts when 0).
+    pub lfsr_steps_per_bit: u64,
+    /// LFSR comparator, J per comparison (one per mask bit).
+    pub comparator_energy_j: f64,
+    /// FIFO, J per word written.
+    pub fifo_write_energy_j: f64,
+    /// FIFO, J per word read.
+    pub fifo_read_energy_j: f64,
+    /// Bus, J per transfer (one word).
+    pub bus_transfer_energy_j: f64,
+    /// Leakage of the whole coprocessor, J per coprocessor cycle (power / f_c).
+    pub leakage_energy_per_cycle_j: f64,
+}
+
+pub(super) fn required<T: Copy>(v: Option<T>, path: &str) -> Result<T> {
+    v.ok_or_else(|| {
+        Error::bad_input(format!(
+            "field `{path}`: required by the coprocessor model (a missing energy number is never taken as zero)"
+        ))
+    })
+}
+
+pub(super) fn checked_energy(path: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::out_of_range(path, v, "a finite energy ≥ 0 J"))
+    }
+}
+
+impl CoprocPrices {
+    /// Prices of `model`'s coprocessor; `op` is the PCMOS operating point (required for
+    /// kind `pcmos`, ignored for LFSR lanes). Errors for kind `software` and for any missing
+    /// number.
+    pub fn from_model(model: &HwModel, op: Option<&OperatingPoint>) -> Result<CoprocPrices> {
+        let g = &model.mask_generator;
+        let bus = model
+            .bus
+            .as_ref()
+            .ok_or_else(|| Error::bad_input("field `bus`: required by the coprocessor model"))?;
+        let f_c = required(g.clock_hz, "mask_generator.clock_hz")?;
+        let leak = required(g.leakage_power_w, "mask_generator.leakage_power_w")?;
+        let mut p = CoprocPrices {
+            kind: LaneKind::Pcmos,
+            switch_energy_j: 0.0,
+            static_activity: false,
+            latch_energy_j: 0.0,
+            noise_source_energy_per_cycle_j: 0.0,
+            lfsr_step_energy_j: 0.0,
+            lfsr_steps_per_bit: 0,
+            comparator_energy_j: 0.0,
+            fifo_write_energy_j: checked_energy(
+                "mask_generator.fifo_write_energy_j",
+                required(g.fifo_write_energy_j, "mask_generator.fifo_write_energy_j")?,
+            )?,
+            fifo_read_energy_j: checked_energy(
+                "mask_generator.fifo_read_energy_j",
+                required(g.fifo_read_energy_j, "mask_generator.fifo_read_energy_j")?,
+            )?,
+            bus_transfer_energy_j: checked_energy("bus.energy_per_transfer_j", bus.energy_per_transfer_j)?,
+            leakage_energy_per_cycle_j: checked_energy("mask_generator.leakage_power_w", leak / f_c)?,
+        };
+        match g.kind {
+            GenKind::Software => {
+                return Err(Error::bad_input(
+                    "field `mask_generator.kind`: `software` has no coprocessor to model",
+                ));
+            }
+            GenKind::Pcmos => {
+                let op =
+                    op.ok_or_else(|| Error::internal("PCMOS prices need the resolved operating point"))?;
+                p.kind = LaneKind::Pcmos;
+                p.switch_energy_j = checked_energy("mask_generator.pcmos (C·Vdd²)", op.charge_energy_j)?;
+                p.static_activity = op.activity == Activity::Static;
+                p.latch_energy_j = checked_energy("mask_generator.pcmos.latch_energy_j", op.latch_energy_j)?;
+                p.noise_source_energy_per_cycle_j = checked_energy(
+                    "mask_generator.pcmos.noise_source_power_w",
+                    op.noise_source_power_w / f_c,
+                )?;
+            }
+            GenKind::Lfsr => {
+                let l = g.lfsr.as_ref().ok_or_else(|| {
+                    Error::bad_input("field `mask_generator.lfsr`: required for kind `lfsr`")
+                })?;
+                p.kind = LaneKind::Lfsr;
+                p.lfsr_step_energy_j =
+                    checked_energy("mask_generator.lfsr.energy_per_step_j", l.energy_per_step_j)?;
+                p.comparator_energy_j =
+                    checked_energy("mask_generator.lfsr.comparator_energy_j", l.comparator_energy_j)?;
+                // 0: taken from the bank's own event counts (its steps per mask bit).
+                p.lfsr_steps_per_bit = 0;
+            }
+        }
+        Ok(p)
+    }
+}
