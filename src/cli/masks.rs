@@ -128,29 +128,7 @@ pub enum MasksCmd {
     },
     /// The battery's false-failure rates over many seeds of a source (normally --ideal):
     /// per test and family-wise, beside the bound α + 3σ. Exit 3 when a rate exceeds it.
-    Calibrate {
-        #[command(flatten)]
-        source: SourceArgs,
-        /// Bits per stream, range [1, 2^31].
-        #[arg(long, value_name = "N", default_value_t = 1_000_000)]
-        bits: u64,
-        /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^5] (every report is kept until the table is made).
-        #[arg(long, value_name = "N", default_value_t = 1000)]
-        streams: u64,
-        #[arg(long, value_name = "A", default_value_t = 0.01)]
-        alpha: f64,
-        /// Threads (the table does not depend on it).
-        #[arg(long, value_name = "J", default_value_t = 1)]
-        jobs: usize,
-        #[arg(long)]
-        json: bool,
-        /// Also write the table as JSON to this file (atomically).
-        #[arg(long, value_name = "FILE.json")]
-        out: Option<PathBuf>,
-        /// Also write every stream's p-values (seed, test, p_value, p_holm) as CSV.
-        #[arg(long, value_name = "FILE.csv")]
-        pvalues: Option<PathBuf>,
-    },
+    Calibrate(CalibrateArgs),
     /// The bits the battery needs to detect a source: the battery on --seeds streams at
     /// 2^K, 2^(K+1), … bits until it fails at least --power of them or --max-bits is reached.
     Power {
@@ -175,6 +153,32 @@ pub enum MasksCmd {
     },
 }
 
+/// `psoc masks calibrate`'s options.
+#[derive(Debug, ClapArgs)]
+pub struct CalibrateArgs {
+    #[command(flatten)]
+    pub source: SourceArgs,
+    /// Bits per stream, range [1, 2^31].
+    #[arg(long, value_name = "N", default_value_t = 1_000_000)]
+    pub bits: u64,
+    /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^5] (every report is kept until the table is made).
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub streams: u64,
+    #[arg(long, value_name = "A", default_value_t = 0.01)]
+    pub alpha: f64,
+    /// Threads (the table does not depend on it).
+    #[arg(long, value_name = "J", default_value_t = 1)]
+    pub jobs: usize,
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the table as JSON to this file (atomically).
+    #[arg(long, value_name = "FILE.json")]
+    pub out: Option<PathBuf>,
+    /// Also write every stream's p-values (seed, test, p_value, p_holm) as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub pvalues: Option<PathBuf>,
+}
+
 pub fn run(args: &Args) -> Result<()> {
     match &args.cmd {
         MasksCmd::Record { source, bits, output } => record(source, *bits, output),
@@ -187,25 +191,7 @@ pub fn run(args: &Args) -> Result<()> {
             weak,
             json,
         } => analyze(file.as_deref(), source, *bits, *alpha, *weak, *json),
-        MasksCmd::Calibrate {
-            source,
-            bits,
-            streams,
-            alpha,
-            jobs,
-            json,
-            out,
-            pvalues,
-        } => calibrate(
-            source,
-            *bits,
-            *streams,
-            *alpha,
-            *jobs,
-            *json,
-            out.as_deref(),
-            pvalues.as_deref(),
-        ),
+        MasksCmd::Calibrate(args) => calibrate(args),
         MasksCmd::Power {
             source,
             from_bits,
@@ -639,16 +625,19 @@ fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<qualit
 }
 
 /// `psoc masks calibrate`.
-pub fn calibrate(
-    a: &SourceArgs,
-    bits: u64,
-    streams: u64,
-    alpha: f64,
-    jobs: usize,
-    json: bool,
-    out: Option<&Path>,
-    pvalues: Option<&Path>,
-) -> Result<()> {
+pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
+    let CalibrateArgs {
+        source: a,
+        bits,
+        streams,
+        alpha,
+        jobs,
+        json,
+        out,
+        pvalues,
+    } = args;
+    let (bits, streams, alpha, jobs, json) = (*bits, *streams, *alpha, *jobs, *json);
+    let (out, pvalues) = (out.as_deref(), pvalues.as_deref());
     if !(alpha > 0.0 && alpha <= 0.5) {
         return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
     }

@@ -40,8 +40,11 @@ impl NullKind {
     }
 }
 
-fn cache() -> &'static Mutex<HashMap<(NullKind, u64), Vec<f64>>> {
-    static C: OnceLock<Mutex<HashMap<(NullKind, u64), Vec<f64>>>> = OnceLock::new();
+/// Simulated null statistics by (kind, seed).
+type NullCache = Mutex<HashMap<(NullKind, u64), Vec<f64>>>;
+
+fn cache() -> &'static NullCache {
+    static C: OnceLock<NullCache> = OnceLock::new();
     C.get_or_init(|| Mutex::new(HashMap::new()))
 }
 

@@ -407,8 +407,11 @@ pub fn take_ready(plan: &Plan) -> Result<Vec<Look>> {
     Ok(taken)
 }
 
-/// Each comparison's standing: its setting, the verdict and the look it came at (None: open).
-pub fn standing(plan: &Plan, l: &Looks) -> Result<Vec<(String, Option<(Verdict, usize)>)>> {
+/// A comparison's setting and, once decided, its verdict and the look it came at.
+pub type Standing = (String, Option<(Verdict, usize)>);
+
+/// Each comparison's standing (None: open).
+pub fn standing(plan: &Plan, l: &Looks) -> Result<Vec<Standing>> {
     let d = decision(plan)?;
     let lay = layout(plan, d)?;
     let dec = decided(l, &lay.settings);
