@@ -472,3 +472,35 @@ fn the_checker_catches_what_it_exists_for() {
         "{e:?}"
     );
 }
+
+/// The CLI only parses arguments and calls the library, so nothing but the binary may depend on
+/// it: no integration test or bench names `psoc::cli` (ripgrep's rule). A test that did would
+/// pin a flag struct instead of the behaviour behind it.
+#[test]
+fn no_test_or_bench_depends_on_the_cli() {
+    let mut offenders = Vec::new();
+    for dir in ["tests", "benches"] {
+        let mut files = Vec::new();
+        let mut stack = vec![crate_root().join(dir)];
+        while let Some(d) = stack.pop() {
+            for e in fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|x| x == "rs") {
+                    files.push(p);
+                }
+            }
+        }
+        for f in files {
+            if f.file_name().is_some_and(|n| n == "architecture.rs") {
+                continue; // this file names the path it forbids
+            }
+            let text = strip_comments(&fs::read_to_string(&f).unwrap());
+            if text.contains("psoc::cli") {
+                offenders.push(f.display().to_string());
+            }
+        }
+    }
+    assert!(offenders.is_empty(), "these files use psoc::cli: {offenders:?}");
+}

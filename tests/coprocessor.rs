@@ -238,7 +238,7 @@ fn no_stalls_when_bandwidth_exceeds_demand() {
     // 32 lanes at 50 MHz give 32·50/206 ≈ 7.8 bits per host cycle; the host needs 1.
     let m = model_with(&[]);
     let mut soc = soc_with_pattern(&m);
-    psoc::cli::simulate::drive(&mut soc, 200_000, 1.0, 32).unwrap();
+    psoc::epp::synthetic::drive_demand(&mut soc, 200_000, 1.0, 32).unwrap();
     let led = soc.ledger();
     assert_eq!(led.get(Entry::HostStall).count, 0);
     assert_eq!(soc.stats().stall_events, 0);
@@ -365,7 +365,7 @@ fn a_full_fifo_gates_the_lanes_and_without_gating_discards() {
 fn energies_are_priced_from_the_file() {
     let m = model_with(&[]);
     let mut soc = Soc::new(&m, None, 7).unwrap();
-    psoc::cli::simulate::drive(&mut soc, 100_000, 0.5, 32).unwrap();
+    psoc::epp::synthetic::drive_demand(&mut soc, 100_000, 0.5, 32).unwrap();
     let led = soc.ledger();
     let p = soc.coprocessor().unwrap().prices().clone();
     let pc = m.mask_generator.pcmos.as_ref().unwrap();
@@ -448,7 +448,7 @@ fn static_activity_prices_rising_transitions() {
             ),
         ]);
         let mut soc = Soc::new(&m, None, 9).unwrap();
-        psoc::cli::simulate::drive(&mut soc, 200_000, 7.0, 32).unwrap();
+        psoc::epp::synthetic::drive_demand(&mut soc, 200_000, 7.0, 32).unwrap();
         let led = soc.ledger();
         let p = soc.coprocessor().unwrap().prices().switch_energy_j;
         let evals = led.get(Entry::SwitchEval).count as f64;
@@ -810,7 +810,7 @@ fn ledger_of_a_run_is_never_negative_and_sums() {
         let path = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/hw-models")).join(f);
         let m = HwModel::load(&path).unwrap();
         let mut soc = Soc::new(&m, None, 11).unwrap();
-        psoc::cli::simulate::drive(&mut soc, 20_000, 2.0, 32).unwrap();
+        psoc::epp::synthetic::drive_demand(&mut soc, 20_000, 2.0, 32).unwrap();
         check_invariants(&soc, &m);
         let l: &Ledger = soc.ledger();
         assert!(l.energy_j() > 0.0 && l.time_s() > 0.0);

@@ -140,7 +140,7 @@ fn replay_fixture(file: &str) {
             worst = worst.max((ours - v.as_f64().unwrap()).abs());
         }
         let actions: Vec<Vec<f64>> = r["actions"].as_array().unwrap().iter().map(floats).collect();
-        let steps = psoc::cli::env::rollout(env.as_mut(), &actions).unwrap();
+        let steps = psoc::env::rollout(env.as_mut(), &actions).unwrap();
         let ours: Vec<Value> = steps.iter().map(|s| serde_json::to_value(s).unwrap()).collect();
         assert!(
             steps.iter().all(|s| s.warning.is_none()),

@@ -12,7 +12,9 @@
 //! times and report FAILED on any 12.5 MB file — 12.5 MB of /dev/urandom fails them too.
 //! WEAK verdicts are allowed: at 10 p-samples each test has a few-percent chance of one.
 
-use psoc::cli::masks::{self, DumpFormat, SourceArgs};
+use psoc::mask::SourceSpec;
+use psoc::mask::dump::{DumpFormat, dump};
+use psoc::mask::open::record;
 use std::process::Command;
 
 const TESTS: [u32; 17] = [0, 1, 2, 3, 4, 8, 10, 11, 12, 13, 15, 16, 100, 101, 202, 203, 204];
@@ -26,7 +28,7 @@ fn dieharder_finds_no_failure_in_ideal_bits() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("half.psmask");
     let raw = dir.path().join("half.raw");
-    let args = SourceArgs {
+    let args = SourceSpec {
         hw: None,
         ideal: true,
         keep: Some(0.5),
@@ -35,8 +37,8 @@ fn dieharder_finds_no_failure_in_ideal_bits() {
         precision_bits: 16,
         ..Default::default()
     };
-    masks::record(&args, 100_000_000, &trace).unwrap();
-    masks::dump(&trace, DumpFormat::Raw, Some(&raw)).unwrap();
+    record(&args, 100_000_000, &trace).unwrap();
+    dump(&trace, DumpFormat::Raw, Some(&raw)).unwrap();
     assert_eq!(std::fs::metadata(&raw).unwrap().len(), 12_500_000);
     let mut ran = 0;
     for d in TESTS {

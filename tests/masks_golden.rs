@@ -2,7 +2,8 @@
 //! and require the same bits and the same header. Pins the value stability of the ideal
 //! source, the lane banks and the coprocessor for fixed seeds.
 
-use psoc::cli::masks::{self, SourceArgs};
+use psoc::mask::SourceSpec;
+use psoc::mask::open::record;
 use psoc::mask::trace::read_trace;
 use std::path::{Path, PathBuf};
 
@@ -44,7 +45,7 @@ fn golden_traces_re_record_bit_identically() {
     let dir = tempfile::tempdir().unwrap();
     for (name, hw, keep, lanes) in GOLDEN {
         let golden = Path::new("traces").join(format!("{name}.psmask"));
-        let args = SourceArgs {
+        let args = SourceSpec {
             hw: hw.map(PathBuf::from),
             ideal: hw.is_none(),
             keep,
@@ -54,7 +55,7 @@ fn golden_traces_re_record_bit_identically() {
             ..Default::default()
         };
         let fresh = dir.path().join(format!("{name}.psmask"));
-        masks::record(&args, 32768, &fresh).unwrap();
+        record(&args, 32768, &fresh).unwrap();
         let (gh, gw) = read_trace(&golden).unwrap_or_else(|e| panic!("{}", e.message));
         let (fh, fw) = read_trace(&fresh).unwrap();
         let differing = gw.iter().zip(&fw).filter(|(a, b)| a != b).count();

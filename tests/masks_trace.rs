@@ -4,13 +4,15 @@
 
 mod common;
 use common::psoc_cmd;
-use psoc::cli::masks::{self, DumpFormat, SourceArgs};
+use psoc::mask::SourceSpec;
+use psoc::mask::dump::{DumpFormat, dump};
+use psoc::mask::open::record;
 use psoc::mask::trace::{self, TraceHeader, read_trace, verify_trace};
 use psoc::mask::{Ideal, MaskSource, MaskVec, Replay};
 use std::path::{Path, PathBuf};
 
-fn ideal_args(keep: f64, seed: u64, lanes: Option<u32>) -> SourceArgs {
-    SourceArgs {
+fn ideal_args(keep: f64, seed: u64, lanes: Option<u32>) -> SourceSpec {
+    SourceSpec {
         hw: None,
         ideal: true,
         keep: Some(keep),
@@ -33,7 +35,7 @@ fn record_dump_raw_reread_gives_the_same_bits() {
     let t = dir.path().join("a.psmask");
     // An odd length (not a multiple of 8 or 64), 3 lanes.
     let n = 3 * 4099u64;
-    masks::record(&ideal_args(0.8, 5, Some(3)), n, &t).unwrap();
+    record(&ideal_args(0.8, 5, Some(3)), n, &t).unwrap();
     let (h, words) = read_trace(&t).unwrap();
     assert_eq!((h.bit_count, h.lanes, h.seed), (n, 3, 5));
     assert_eq!(h.keep_p, 52429.0 / 65536.0);
@@ -44,7 +46,7 @@ fn record_dump_raw_reread_gives_the_same_bits() {
     assert_eq!(bits_of(&words, n), v.iter().by_vals().collect::<Vec<_>>());
     // Raw dump: exactly the payload bytes.
     let raw = dir.path().join("a.raw");
-    masks::dump(&t, DumpFormat::Raw, Some(&raw)).unwrap();
+    dump(&t, DumpFormat::Raw, Some(&raw)).unwrap();
     let bytes = std::fs::read(&raw).unwrap();
     assert_eq!(bytes.len() as u64, n.div_ceil(8));
     let back: Vec<bool> = (0..n)
@@ -53,7 +55,7 @@ fn record_dump_raw_reread_gives_the_same_bits() {
     assert_eq!(back, bits_of(&words, n));
     // ASCII dump: one line per cycle of 3 bits.
     let asc = dir.path().join("a.txt");
-    masks::dump(&t, DumpFormat::Ascii, Some(&asc)).unwrap();
+    dump(&t, DumpFormat::Ascii, Some(&asc)).unwrap();
     let text = std::fs::read_to_string(&asc).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len() as u64, n / 3);
@@ -61,7 +63,7 @@ fn record_dump_raw_reread_gives_the_same_bits() {
     assert_eq!(joined, bits_of(&words, n));
     // VCD dump: a header and one vector value per cycle, lane L−1 first.
     let vcd = dir.path().join("a.vcd");
-    masks::dump(&t, DumpFormat::Vcd, Some(&vcd)).unwrap();
+    dump(&t, DumpFormat::Vcd, Some(&vcd)).unwrap();
     let text = std::fs::read_to_string(&vcd).unwrap();
     assert!(text.contains("$enddefinitions $end"));
     let vals: Vec<&str> = text
@@ -82,7 +84,7 @@ fn record_dump_raw_reread_gives_the_same_bits() {
 fn replay_serves_the_trace_and_runs_out_clearly() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("r.psmask");
-    masks::record(&ideal_args(0.7, 9, None), 1000, &t).unwrap();
+    record(&ideal_args(0.7, 9, None), 1000, &t).unwrap();
     let (_, words) = read_trace(&t).unwrap();
     let want = bits_of(&words, 1000);
     let mut r = Replay::open(&t, false).unwrap();
@@ -116,7 +118,7 @@ fn replay_serves_the_trace_and_runs_out_clearly() {
 
 fn write_sample(dir: &Path) -> (PathBuf, Vec<u8>) {
     let t = dir.join("c.psmask");
-    masks::record(&ideal_args(0.5, 3, Some(2)), 2 * 300, &t).unwrap();
+    record(&ideal_args(0.5, 3, Some(2)), 2 * 300, &t).unwrap();
     let bytes = std::fs::read(&t).unwrap();
     (t, bytes)
 }

@@ -74,7 +74,7 @@ fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
     }
     env.reset_to(&state.qpos, &state.qvel)
         .map_err(|e| e.in_file(&a.state))?;
-    let steps = rollout(env.as_mut(), &actions)?;
+    let steps = env::rollout(env.as_mut(), &actions)?;
     let doc = Rollout {
         env: env.name(),
         steps,
@@ -90,20 +90,6 @@ fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
         doc.env
     );
     Ok(())
-}
-
-/// Apply `actions` in order to a running episode until a step ends it.
-pub fn rollout(env: &mut dyn env::Env, actions: &[Vec<f64>]) -> Result<Vec<Step>> {
-    let mut steps = Vec::new();
-    for act in actions {
-        let step = env.step(act)?;
-        let done = step.terminated || step.truncated;
-        steps.push(step);
-        if done {
-            break;
-        }
-    }
-    Ok(steps)
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {

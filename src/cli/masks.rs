@@ -3,18 +3,16 @@
 //! many seeds, and the bits it needs to detect a source.
 
 use crate::error::{Error, ErrorKind, Result};
-use crate::hw::HwModel;
-use crate::mask::trace::{self, TraceHeader, TraceReader, TraceWriter};
-use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
+use crate::mask::SourceSpec;
+use crate::mask::dump::{DumpFormat, dump};
+use crate::mask::open::{check_bits, open_source};
+use crate::mask::trace::{self, TraceReader};
 use crate::quality;
-use clap::{Args as ClapArgs, Subcommand, ValueEnum};
-use std::io::Write;
+use clap::{Args as ClapArgs, Subcommand};
 use std::path::{Path, PathBuf};
 
 /// Default number of bits `analyze` draws from a source (2^20).
 pub const DEFAULT_ANALYZE_BITS: u64 = 1 << 20;
-/// Words generated and written at a time while recording.
-const CHUNK_WORDS: usize = 1 << 14;
 
 /// Record, export and analyse mask bitstreams.
 #[derive(Debug, ClapArgs)]
@@ -24,7 +22,8 @@ pub struct Args {
 }
 
 /// Where bits come from: an architecture's coprocessor, the ideal source or a recorded trace.
-/// (Other subcommands can `#[command(flatten)]` this and call [`open_source`].)
+/// (Other subcommands can `#[command(flatten)]` this; [`SourceArgs::spec`] gives the library's
+/// [`SourceSpec`].)
 #[derive(Debug, Clone, ClapArgs)]
 pub struct SourceArgs {
     /// Hardware parameter file whose coprocessor makes the bits.
@@ -72,14 +71,42 @@ impl Default for SourceArgs {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum DumpFormat {
-    /// The payload bytes as stored (bit k in byte k/8, LSB first), for `dieharder -g 201 -f`.
-    Raw,
-    /// One character 0/1 per bit; one line per cycle (64 bits per line for one lane).
-    Ascii,
-    /// A VCD waveform: the coprocessor clock and one L-bit `mask` vector per cycle.
-    Vcd,
+impl SourceArgs {
+    /// The source these flags name, as the library takes it.
+    pub fn spec(&self) -> SourceSpec {
+        SourceSpec {
+            hw: self.hw.clone(),
+            ideal: self.ideal,
+            replay: self.replay.clone(),
+            wrap: self.wrap,
+            keep: self.keep,
+            lanes: self.lanes,
+            seed: self.seed,
+            precision_bits: self.precision_bits,
+        }
+    }
+}
+
+/// `psoc masks record`: the trace, and a line each for what was written and what it cost.
+fn record(a: &SourceArgs, bits: u64, output: &Path) -> Result<()> {
+    let s = crate::mask::open::record(&a.spec(), bits, output)?;
+    eprintln!(
+        "{}: {bits} bits, {} lanes, keep p {}, seed {} ({})",
+        output.display(),
+        s.lanes,
+        s.header.keep_p,
+        a.seed,
+        s.header.arch_name
+    );
+    if let Some(l) = s.source.ledger() {
+        eprintln!(
+            "cost: energy {:.6e} J, time {:.6e} s, stall fraction {:.4}",
+            l.energy_j(),
+            l.time_s(),
+            l.stall_fraction()
+        );
+    }
+    Ok(())
 }
 
 #[derive(Debug, Subcommand)]
@@ -204,349 +231,6 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
-/// A source opened from the command line, with what a trace header needs to say about it.
-pub struct OpenedSource {
-    pub source: Box<dyn MaskSource>,
-    pub lanes: u32,
-    pub header: TraceHeader,
-}
-
-/// Open the source named by `a` (bit_count of the header left 0).
-pub fn open_source(a: &SourceArgs) -> Result<OpenedSource> {
-    if let Some(path) = &a.replay {
-        let r = Replay::open(path, a.wrap)?;
-        let h = r.header().clone();
-        if let Some(l) = a.lanes
-            && l != h.lanes
-        {
-            return Err(Error::bad_input(format!(
-                "--lanes: value {l} disagrees with {} (recorded with {} lanes); omit --lanes with --replay",
-                path.display(),
-                h.lanes
-            )));
-        }
-        if a.keep.is_some() {
-            return Err(Error::bad_input(format!(
-                "--keep: a replayed trace has its own keep p ({} in {}); to test its bits against another p, use `psoc masks analyze FILE --keep P`",
-                h.keep_p,
-                path.display()
-            )));
-        }
-        return Ok(OpenedSource {
-            lanes: h.lanes,
-            header: TraceHeader { bit_count: 0, ..h },
-            source: Box::new(r),
-        });
-    }
-    match (&a.hw, a.ideal) {
-        (Some(path), _) => {
-            let model = HwModel::load(path)?;
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;
-            let hw = Hardware::new(&model, a.keep, a.seed).map_err(|e| e.in_file(path))?;
-            let lanes = hw.lanes();
-            if let Some(l) = a.lanes
-                && l != lanes
-            {
-                return Err(Error::bad_input(format!(
-                    "--lanes: value {l} disagrees with {} (mask_generator.lanes = {lanes}); omit --lanes with --hw",
-                    path.display()
-                )));
-            }
-            let params = serde_json::json!({
-                "source": "hardware",
-                "hw_file": path.display().to_string(),
-                "kind": format!("{:?}", model.mask_generator.kind).to_lowercase(),
-                "keep_p_requested": a.keep,
-                "coproc_clock_hz": model.mask_generator.clock_hz,
-                "host_clock_hz": model.host.clock_hz,
-            });
-            let header = TraceHeader {
-                arch_name: model.name.clone(),
-                arch_hash: trace::arch_hash_of(&text),
-                keep_p: hw.keep_p(),
-                seed: a.seed,
-                lanes,
-                bit_count: 0,
-                params_json: params.to_string(),
-            };
-            Ok(OpenedSource {
-                source: Box::new(hw),
-                lanes,
-                header,
-            })
-        }
-        (None, true) => {
-            let keep = a
-                .keep
-                .ok_or_else(|| Error::bad_input("--keep: required with --ideal (range (0, 1])"))?;
-            let lanes = a.lanes.unwrap_or(1);
-            if !(1..=crate::hw::MAX_LANES).contains(&lanes) {
-                return Err(Error::out_of_range(
-                    "--lanes",
-                    lanes,
-                    &format!("[1, {}]", crate::hw::MAX_LANES),
-                ));
-            }
-            let src = Ideal::with_stream(keep, a.precision_bits, a.seed, StreamId::default())
-                .map_err(|e| e.context("--ideal"))?;
-            let params = serde_json::json!({
-                "source": "ideal",
-                "generator": "xoshiro256++ x8 lock-step, bit-sliced Bernoulli",
-                "precision_bits": a.precision_bits,
-                "keep_p_requested": keep,
-                "stream_run": 0,
-                "stream_index": 0,
-            });
-            let header = TraceHeader {
-                arch_name: "ideal".into(),
-                arch_hash: [0; 32],
-                keep_p: src.keep_p(),
-                seed: a.seed,
-                lanes,
-                bit_count: 0,
-                params_json: params.to_string(),
-            };
-            Ok(OpenedSource {
-                source: Box::new(src),
-                lanes,
-                header,
-            })
-        }
-        (None, false) => Err(Error::bad_input(
-            "no source: give --hw FILE, --ideal or --replay FILE (or, for analyze, a trace file)",
-        )),
-    }
-}
-
-fn check_bits(bits: u64, lanes: u32, max: u64, what: &str) -> Result<()> {
-    if bits == 0 || bits > max {
-        return Err(Error::out_of_range(
-            "--bits",
-            bits,
-            &format!("[1, {max}] for {what}"),
-        ));
-    }
-    if !bits.is_multiple_of(u64::from(lanes)) {
-        return Err(Error::bad_input(format!(
-            "--bits: value {bits} is not a multiple of the lane count {lanes}"
-        )));
-    }
-    Ok(())
-}
-
-/// `psoc masks record`.
-pub fn record(a: &SourceArgs, bits: u64, output: &Path) -> Result<()> {
-    let mut s = open_source(a)?;
-    check_bits(bits, s.lanes, trace::MAX_BITS, "a trace")?;
-    s.header.bit_count = bits;
-    let mut w = TraceWriter::create(output, &s.header)?;
-    let mut chunk = vec![0u64; CHUNK_WORDS];
-    let mut left = bits;
-    while left > 0 {
-        let n = left.min(CHUNK_WORDS as u64 * 64);
-        let nw = n.div_ceil(64) as usize;
-        let v = bitvec::slice::BitSlice::<u64, bitvec::order::Lsb0>::from_slice_mut(&mut chunk[..nw]);
-        s.source.fill(&mut v[..n as usize])?;
-        w.write_bits(&chunk[..nw], n)?;
-        left -= n;
-    }
-    w.finish()?;
-    eprintln!(
-        "{}: {bits} bits, {} lanes, keep p {}, seed {} ({})",
-        output.display(),
-        s.lanes,
-        s.header.keep_p,
-        a.seed,
-        s.header.arch_name
-    );
-    if let Some(l) = s.source.ledger() {
-        eprintln!(
-            "cost: energy {:.6e} J, time {:.6e} s, stall fraction {:.4}",
-            l.energy_j(),
-            l.time_s(),
-            l.stall_fraction()
-        );
-    }
-    Ok(())
-}
-
-/// An output that is either stdout or a file written atomically (temp + rename on finish).
-enum Out {
-    Stdout(std::io::BufWriter<std::io::Stdout>),
-    File {
-        w: std::io::BufWriter<std::fs::File>,
-        tmp: PathBuf,
-        dest: PathBuf,
-    },
-}
-
-impl Out {
-    fn open(dest: Option<&Path>) -> Result<Out> {
-        match dest {
-            None => Ok(Out::Stdout(std::io::BufWriter::new(std::io::stdout()))),
-            Some(d) => {
-                let name = d
-                    .file_name()
-                    .ok_or_else(|| Error::bad_input(format!("{}: not a file path", d.display())))?;
-                let tmp = d.with_file_name(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
-                let f = std::fs::File::create(&tmp).map_err(|e| Error::io_write(&tmp, e))?;
-                Ok(Out::File {
-                    w: std::io::BufWriter::with_capacity(1 << 16, f),
-                    tmp,
-                    dest: d.to_path_buf(),
-                })
-            }
-        }
-    }
-
-    fn put(&mut self, b: &[u8]) -> Result<()> {
-        match self {
-            Out::Stdout(w) => w
-                .write_all(b)
-                .map_err(|e| Error::internal(format!("stdout: {e}"))),
-            Out::File { w, tmp, .. } => w.write_all(b).map_err(|e| Error::io_write(tmp, e)),
-        }
-    }
-
-    fn finish(self) -> Result<()> {
-        match self {
-            Out::Stdout(mut w) => w.flush().map_err(|e| Error::internal(format!("stdout: {e}"))),
-            Out::File { w, tmp, dest } => {
-                let f = w.into_inner().map_err(|e| {
-                    let _ = std::fs::remove_file(&tmp);
-                    Error::io_write(&tmp, e.into_error())
-                })?;
-                f.sync_all().map_err(|e| Error::io_write(&tmp, e))?;
-                std::fs::rename(&tmp, &dest).map_err(|e| {
-                    let _ = std::fs::remove_file(&tmp);
-                    Error::io_write(&dest, e)
-                })
-            }
-        }
-    }
-
-    fn abandon(self) {
-        if let Out::File { tmp, .. } = self {
-            let _ = std::fs::remove_file(tmp);
-        }
-    }
-}
-
-/// `psoc masks dump`.
-pub fn dump(file: &Path, format: DumpFormat, output: Option<&Path>) -> Result<()> {
-    // Verify the whole trace before writing anything, so a damaged trace yields no output.
-    trace::verify_trace(file)?;
-    let mut r = TraceReader::open(file)?;
-    let mut out = Out::open(output)?;
-    match dump_into(&mut r, format, &mut out) {
-        Ok(()) => out.finish(),
-        Err(e) => {
-            out.abandon();
-            Err(e)
-        }
-    }
-}
-
-fn dump_into(r: &mut TraceReader, format: DumpFormat, out: &mut Out) -> Result<()> {
-    let h = r.header().clone();
-    let lanes = h.lanes as u64;
-    let mut buf = vec![0u64; 8192];
-    let mut line = Vec::with_capacity(4096);
-    // Bits per ASCII line: one cycle, or 64 bits for a single lane.
-    let per_line = if lanes == 1 { 64 } else { lanes };
-    let mut col = 0u64;
-    let mut cycle = 0u64;
-    let mut lane = 0u64;
-    let mut vec_bits: Vec<u8> = Vec::with_capacity(lanes as usize);
-    let period_ps = vcd_period_ps(&h);
-    if format == DumpFormat::Vcd {
-        let head = format!(
-            "$comment psoc mask trace: {} keep_p {} seed {} lanes {} bits {} $end\n\
-             $timescale 1 ps $end\n$scope module psoc_masks $end\n\
-             $var wire 1 ! clk $end\n$var wire {lanes} \" mask [{}:0] $end\n\
-             $upscope $end\n$enddefinitions $end\n#0\n0!\n",
-            h.arch_name,
-            h.keep_p,
-            h.seed,
-            h.lanes,
-            h.bit_count,
-            lanes - 1
-        );
-        out.put(head.as_bytes())?;
-    }
-    loop {
-        let got = r.read_words(&mut buf)?;
-        if got == 0 {
-            break;
-        }
-        match format {
-            DumpFormat::Raw => {
-                let nbytes = got.div_ceil(8) as usize;
-                let mut bytes = Vec::with_capacity(nbytes);
-                for w in &buf[..(got.div_ceil(64) as usize)] {
-                    bytes.extend_from_slice(&w.to_le_bytes());
-                }
-                bytes.truncate(nbytes);
-                out.put(&bytes)?;
-            }
-            DumpFormat::Ascii => {
-                for k in 0..got {
-                    let b = buf[(k / 64) as usize] >> (k % 64) & 1;
-                    line.push(b'0' + b as u8);
-                    col += 1;
-                    if col == per_line {
-                        line.push(b'\n');
-                        col = 0;
-                    }
-                    if line.len() >= 4000 {
-                        out.put(&line)?;
-                        line.clear();
-                    }
-                }
-            }
-            DumpFormat::Vcd => {
-                for k in 0..got {
-                    vec_bits.push(b'0' + (buf[(k / 64) as usize] >> (k % 64) & 1) as u8);
-                    lane += 1;
-                    if lane == lanes {
-                        // Value change at the rising edge of the cycle; MSB (lane L−1) first.
-                        let t = cycle * period_ps;
-                        let mut s = format!("#{t}\n1!\nb");
-                        s.extend(vec_bits.iter().rev().map(|&c| c as char));
-                        s.push_str(&format!(" \"\n#{}\n0!\n", t + period_ps / 2));
-                        line.extend_from_slice(s.as_bytes());
-                        vec_bits.clear();
-                        lane = 0;
-                        cycle += 1;
-                        if line.len() >= 4000 {
-                            out.put(&line)?;
-                            line.clear();
-                        }
-                    }
-                }
-            }
-        }
-    }
-    if format == DumpFormat::Ascii && col != 0 {
-        line.push(b'\n');
-    }
-    if format == DumpFormat::Vcd {
-        line.extend_from_slice(format!("#{}\n", cycle * period_ps).as_bytes());
-    }
-    out.put(&line)
-}
-
-/// The VCD clock period: the coprocessor clock recorded in the trace, else 1 ns.
-fn vcd_period_ps(h: &TraceHeader) -> u64 {
-    let hz = serde_json::from_str::<serde_json::Value>(&h.params_json)
-        .ok()
-        .and_then(|v| v.get("coproc_clock_hz").and_then(|x| x.as_f64()));
-    match hz {
-        Some(f) if f > 0.0 && f.is_finite() => ((1e12 / f).round() as u64).max(2),
-        _ => 1000,
-    }
-}
-
 /// `psoc masks analyze`.
 pub fn analyze(
     file: Option<&Path>,
@@ -585,7 +269,7 @@ pub fn analyze(
             quality::analyze_with(&src, &words, h.bit_count, h.lanes, p, alpha, weak)?
         }
         None => {
-            let mut s = open_source(a)?;
+            let mut s = open_source(&a.spec())?;
             let n = bits.unwrap_or(DEFAULT_ANALYZE_BITS);
             check_bits(n, s.lanes, quality::MAX_BITS, "analyze")?;
             let words = quality::bits::draw(s.source.as_mut(), n)?;
@@ -617,7 +301,7 @@ pub fn analyze(
 fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<quality::Report> {
     let mut a = a.clone();
     a.seed = seed;
-    let mut s = open_source(&a)?;
+    let mut s = open_source(&a.spec())?;
     check_bits(bits, s.lanes, quality::MAX_BITS, "battery")?;
     let words = quality::bits::draw(s.source.as_mut(), bits)?;
     let src = format!("{} (seed {seed})", s.header.arch_name);
@@ -648,7 +332,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         return Err(Error::out_of_range("--jobs", jobs, "[1, 256]"));
     }
     // Fail on a bad source before starting threads.
-    let name = open_source(a)?.header.arch_name;
+    let name = open_source(&a.spec())?.header.arch_name;
     let first = a.seed;
     let reports =
         quality::calibration::run_streams(first, streams, jobs, |seed| battery_at(a, seed, bits, alpha))?;
@@ -724,7 +408,7 @@ pub fn power(
             &format!("1 ≤ from ≤ max ≤ 2^31 = {}", quality::MAX_BITS),
         ));
     }
-    let s = open_source(a)?;
+    let s = open_source(&a.spec())?;
     let lanes = u64::from(s.lanes);
     let mut steps = Vec::new();
     let mut detected = None;

@@ -46,30 +46,6 @@ pub struct Args {
     pub keep: Option<f64>,
 }
 
-/// The synthetic host: `cycles` compute cycles needing `demand` bits per cycle, taken
-/// `chunk` bits at a time as soon as a chunk is due (request j after compute cycle
-/// ⌈j·chunk/demand⌉), and the remainder ⌊cycles·demand⌋ − taken at the end.
-pub fn drive(soc: &mut Soc, cycles: u64, demand: f64, chunk: u64) -> Result<()> {
-    let mut buf = vec![0u64; chunk.div_ceil(64) as usize];
-    let total_bits = (cycles as f64 * demand).floor() as u64;
-    let mut done = 0u64;
-    let mut taken = 0u64;
-    while taken + chunk <= total_bits {
-        let j = taken / chunk + 1;
-        let due = ((j * chunk) as f64 / demand).ceil() as u64;
-        let due = due.clamp(done, cycles);
-        soc.host_compute(due - done)?;
-        done = due;
-        soc.take_bits(chunk as usize, &mut buf)?;
-        taken += chunk;
-    }
-    soc.host_compute(cycles - done)?;
-    if total_bits > taken {
-        soc.take_bits((total_bits - taken) as usize, &mut buf)?;
-    }
-    Ok(())
-}
-
 pub fn run(a: &Args) -> Result<()> {
     if !(1..=MAX_CYCLES).contains(&a.cycles) {
         return Err(Error::out_of_range("--cycles", a.cycles, "[1, 2^50]"));
@@ -107,7 +83,7 @@ pub fn run(a: &Args) -> Result<()> {
         vcd_file = Some(file);
         soc.start_trace(rec)?;
     }
-    drive(&mut soc, a.cycles, a.demand, chunk)?;
+    crate::epp::synthetic::drive_demand(&mut soc, a.cycles, a.demand, chunk)?;
     if let Some(file) = vcd_file {
         let rec = soc
             .take_trace()

@@ -45,4 +45,4 @@ pub use half_cheetah::{HalfCheetah, HalfCheetahParams};
 #[cfg(feature = "mujoco")]
 pub use hopper::{Hopper, HopperParams};
 pub use registry::{ENV_NAMES, TASKS, make, make_task};
-pub use task::{DEFAULT_MAX_EPISODE_STEPS, Env, Info, SimWarning, Step, check_action};
+pub use task::{DEFAULT_MAX_EPISODE_STEPS, Env, Info, SimWarning, Step, check_action, rollout};

@@ -272,6 +272,20 @@ pub(crate) fn check_range(env_name: &str, field: &str, r: (f64, f64)) -> Result<
     }
 }
 
+/// Apply `actions` in order to a running episode until a step ends it.
+pub fn rollout(env: &mut dyn Env, actions: &[Vec<f64>]) -> Result<Vec<Step>> {
+    let mut steps = Vec::new();
+    for act in actions {
+        let step = env.step(act)?;
+        let done = step.terminated || step.truncated;
+        steps.push(step);
+        if done {
+            break;
+        }
+    }
+    Ok(steps)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
