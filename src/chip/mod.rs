@@ -15,6 +15,7 @@
 //!   a model runs at;
 //! * [`soc`]: [`Soc`], the host's view of its bits: a coprocessor or the software baseline;
 //! * [`vcd`]: IEEE 1364 waveforms of a run;
+//! * [`keep_curve`]: the energy–probability curve of an architecture over a grid of keep p;
 //! * [`resolved`]: the derived view of a model, computed with these same models, so that
 //!   `psoc hw show` prints exactly what the simulator uses; [`resolved_text`]: its table.
 //!
@@ -26,6 +27,7 @@ pub mod bitring;
 pub mod clock;
 pub mod coprocessor;
 pub mod factory;
+pub mod keep_curve;
 pub mod ledger;
 pub mod lfsr;
 pub mod pcmos;

@@ -292,16 +292,7 @@ pub fn run(a: &Args) -> Result<()> {
     }
     if let Some(dir) = &a.resume {
         // A multi-seed folder holds seed-S sub-folders.
-        let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)
-            .map_err(|e| Error::io_read(dir, e))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.join("config.json").exists()
-                    && p.file_name()
-                        .is_some_and(|n| n.to_string_lossy().starts_with("seed-"))
-            })
-            .collect();
-        subs.sort();
+        let subs = train::folders::seed_folders(dir)?;
         if dir.join("config.json").exists() || subs.is_empty() {
             let rep = Reporter::auto("", a.plain);
             let s = train::resume(dir, &rep)?;
@@ -339,11 +330,7 @@ pub fn run(a: &Args) -> Result<()> {
         let mut ov = ov.clone();
         ov.push(("seed", json!(s)));
         let cfg = TrainConfig::resolve(text.as_ref().map(|(t, n)| (t.as_str(), n.as_str())), &ov)?;
-        let dir = if seed_list.len() > 1 {
-            out.join(format!("seed-{s}"))
-        } else {
-            out.clone()
-        };
+        let dir = train::folders::seed_folder(&out, s, seed_list.len());
         runs.push((cfg, dir, false));
     }
     if runs.len() == 1 {
@@ -399,22 +386,13 @@ fn compare(a: &Args) -> Result<()> {
         let mut runs: Vec<PathBuf> = Vec::new();
         for d in dir.split(',') {
             let dir = PathBuf::from(d);
-            let mut found: Vec<PathBuf> = if dir.join("progress.csv").exists() {
-                vec![dir.clone()]
-            } else {
-                std::fs::read_dir(&dir)
-                    .map_err(|e| Error::io_read(&dir, e))?
-                    .filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| p.join("progress.csv").exists())
-                    .collect()
-            };
+            let found = train::folders::run_folders(&dir)?;
             if found.is_empty() {
                 return Err(Error::bad_input(format!(
                     "--compare {label}: {} holds no progress.csv",
                     dir.display()
                 )));
             }
-            found.sort();
             runs.extend(found);
         }
         groups.push(Setting {
