@@ -28,7 +28,7 @@ const FLUSH_EVENTS: usize = 1 << 14;
 
 /// What happened at one tick.
 #[derive(Debug, Clone, Copy)]
-enum Ev {
+enum TickEvent {
     Lanes(u8),
     Fifo(i64),
     Gated(bool),
@@ -68,7 +68,7 @@ pub struct VcdRecorder {
     /// The first write error; later writes are skipped and [`VcdRecorder::finish`] returns it.
     error: Option<io::Error>,
     /// Events not yet written: (tick, source, sequence number, event).
-    pending: Vec<(u128, Source, u64, Ev)>,
+    pending: Vec<(u128, Source, u64, TickEvent)>,
     seq: u64,
     /// Coprocessor cycles reported so far.
     cycles_seen: u64,
@@ -156,7 +156,7 @@ impl VcdRecorder {
         c as u128 * 2 * self.ratio.den as u128
     }
 
-    fn push(&mut self, t: u128, src: Source, ev: Ev) {
+    fn push(&mut self, t: u128, src: Source, ev: TickEvent) {
         self.pending.push((t, src, self.seq, ev));
         self.seq += 1;
     }
@@ -165,12 +165,12 @@ impl VcdRecorder {
     /// and whether it was blocked by a full FIFO.
     pub fn coproc_cycle(&mut self, cycle: u64, lanes: Option<u8>, pushed: u32, blocked: bool) {
         // Blocked state holds for the whole cycle, from its opening edge.
-        self.push(self.cop_t(cycle - 1), Source::Cycle, Ev::Gated(blocked));
+        self.push(self.cop_t(cycle - 1), Source::Cycle, TickEvent::Gated(blocked));
         if let Some(l) = lanes {
-            self.push(self.cop_t(cycle), Source::Cycle, Ev::Lanes(l));
+            self.push(self.cop_t(cycle), Source::Cycle, TickEvent::Lanes(l));
         }
         if pushed > 0 {
-            self.push(self.cop_t(cycle), Source::Cycle, Ev::Fifo(pushed as i64));
+            self.push(self.cop_t(cycle), Source::Cycle, TickEvent::Fifo(pushed as i64));
         }
         self.cycles_seen = cycle;
         if self.pending.len() >= FLUSH_EVENTS {
@@ -180,21 +180,21 @@ impl VcdRecorder {
 
     /// The host stalled from host cycle `from` to `to`.
     pub fn host_stall(&mut self, from: u64, to: u64) {
-        self.push(self.host_t(from), Source::Stall, Ev::Stall(true));
-        self.push(self.host_t(to), Source::Stall, Ev::Stall(false));
+        self.push(self.host_t(from), Source::Stall, TickEvent::Stall(true));
+        self.push(self.host_t(to), Source::Stall, TickEvent::Stall(false));
     }
 
     /// A bus transfer began at host cycle `at` and occupies `latency` host cycles.
     pub fn bus_transfer(&mut self, at: u64, latency: u64) {
         let t = self.host_t(at);
-        self.push(t, Source::Transfer, Ev::Fifo(-1));
-        self.push(t, Source::Transfer, Ev::Bus(1));
+        self.push(t, Source::Transfer, TickEvent::Fifo(-1));
+        self.push(t, Source::Transfer, TickEvent::Bus(1));
         let end = if latency == 0 {
             t + self.ratio.num as u128
         } else {
             self.host_t(at + latency)
         };
-        self.push(end, Source::Transfer, Ev::Bus(-1));
+        self.push(end, Source::Transfer, TickEvent::Bus(-1));
     }
 
     /// The host is at host cycle `n`, and nothing it reports later happens before it.
@@ -246,11 +246,11 @@ impl VcdRecorder {
             }
             while i < self.pending.len() && self.pending[i].0 == t {
                 match self.pending[i].3 {
-                    Ev::Lanes(l) => self.st.lanes = l,
-                    Ev::Fifo(d) => self.st.fifo += d,
-                    Ev::Gated(g) => self.st.gated = g,
-                    Ev::Stall(s) => self.st.stall = s,
-                    Ev::Bus(d) => self.st.bus += d,
+                    TickEvent::Lanes(l) => self.st.lanes = l,
+                    TickEvent::Fifo(d) => self.st.fifo += d,
+                    TickEvent::Gated(g) => self.st.gated = g,
+                    TickEvent::Stall(s) => self.st.stall = s,
+                    TickEvent::Bus(d) => self.st.bus += d,
                 }
                 i += 1;
             }

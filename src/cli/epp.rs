@@ -59,8 +59,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = WorkloadKind::Synthetic)]
     pub workload: WorkloadKind,
     /// Actor: widths input, hidden…, output. Default 11,32,32,3 (Hopper-v5's DDPG actor).
-    #[arg(long, value_name = "W,W,…")]
-    pub layers: Option<String>,
+    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
+    pub layers: Option<Vec<usize>>,
     /// Actor: dropout positions, `input`, `hidden1`, … or `none`. Default input.
     #[arg(long = "dropout-at", value_name = "POS,…")]
     pub dropout_at: Option<String>,
@@ -72,8 +72,8 @@ pub struct Args {
     pub from_run: Option<PathBuf>,
     /// Actor: run at each of these keep probabilities and show how Γ, the energy per mask bit
     /// and the stall fraction move (P1,P2,…).
-    #[arg(long = "sweep-keep", value_name = "P,P,…")]
-    pub sweep_keep: Option<String>,
+    #[arg(long = "sweep-keep", value_name = "P,P,…", value_delimiter = ',', value_parser = keep_rate)]
+    pub sweep_keep: Option<Vec<f64>>,
     /// Bayesnet: the network file (psoc-bayesnet/1). Default bayesnets/burglary.json.
     #[arg(long, value_name = "FILE")]
     pub net: Option<PathBuf>,
@@ -629,7 +629,7 @@ fn actor_workload(a: &Args) -> Result<epp::actor::ActorWorkload> {
         (layers, pos, cfg.keep)
     } else {
         let layers = match &a.layers {
-            Some(t) => crate::cli::host::parse_layers(t)?,
+            Some(t) => t.clone(),
             None => epp::actor::DEFAULT_LAYERS.to_vec(),
         };
         let pos = crate::nn::parse_positions(
@@ -648,20 +648,17 @@ fn actor_workload(a: &Args) -> Result<epp::actor::ActorWorkload> {
     })
 }
 
-fn parse_keeps(t: &str) -> Result<Vec<f64>> {
-    t.split(',')
-        .map(|p| {
-            let v: f64 = p.trim().parse().map_err(|_| {
-                Error::bad_input(format!(
-                    "--sweep-keep: `{p}` is not a number; valid: P,P,… in (0, 1]"
-                ))
-            })?;
-            if !(v > 0.0 && v <= 1.0) {
-                return Err(Error::out_of_range("--sweep-keep", v, "(0, 1]"));
-            }
-            Ok(v)
-        })
-        .collect()
+/// One keep rate of `--sweep-keep`, in (0, 1].
+fn keep_rate(t: &str) -> std::result::Result<f64, String> {
+    let v: f64 = t
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{t}` is not a number; valid: P,P,… in (0, 1]"))?;
+    if v > 0.0 && v <= 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("value {v} is out of range; valid: (0, 1]"))
+    }
 }
 
 const ACTOR_COLUMNS: [&str; 22] = [
@@ -803,7 +800,7 @@ fn run_actor(a: &Args, archs: &[Arch]) -> Result<()> {
         masks: crate::host::run::MaskMode::Ideal,
         seed: w.seed,
     })?;
-    let keeps = a.sweep_keep.as_deref().map(parse_keeps).transpose()?;
+    let keeps = a.sweep_keep.clone();
     let mut results = Vec::new();
     for arch in archs {
         results.push(epp::actor::evaluate(&arch.model, &w).map_err(|e| e.context(&arch.origin))?);

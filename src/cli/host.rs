@@ -35,8 +35,13 @@ pub enum HostCmd {
         #[arg(long, value_name = "FILE")]
         hw: Option<PathBuf>,
         /// Layer widths: input, hidden…, output (ReLU hidden, tanh output). Default 17,32,32,6.
-        #[arg(long, value_name = "W,W,…", default_value = "17,32,32,6")]
-        layers: String,
+        #[arg(
+            long,
+            value_name = "W,W,…",
+            value_delimiter = ',',
+            default_value = "17,32,32,6"
+        )]
+        layers: Vec<usize>,
         /// Keep probability p of the dropout masks, (0, 1]; hardware masks need what the
         /// generator can make (PCMOS: (0.5, 1)). Default 0.8.
         #[arg(long, value_name = "P", default_value_t = 0.8)]
@@ -59,20 +64,6 @@ pub enum HostCmd {
     },
 }
 
-/// Parse `17,32,32,6`.
-pub fn parse_layers(text: &str) -> Result<Vec<usize>> {
-    text.split(',')
-        .map(|p| {
-            p.trim().parse::<usize>().map_err(|_| {
-                Error::bad_input(format!(
-                    "--layers: `{}` is not a width; expected e.g. 17,32,32,6",
-                    p.trim()
-                ))
-            })
-        })
-        .collect()
-}
-
 pub fn run(a: &Args) -> Result<()> {
     match &a.cmd {
         HostCmd::Run {
@@ -86,7 +77,7 @@ pub fn run(a: &Args) -> Result<()> {
             json,
         } => {
             let (model, _, origin) = HwModel::load_or_default(hw.as_deref())?;
-            let layers = parse_layers(layers)?;
+            let layers = layers.clone();
             if !(1..=MAX_FORWARDS).contains(forwards) {
                 return Err(Error::out_of_range(
                     "--forwards",

@@ -34,8 +34,8 @@ pub enum Cmd {
         #[arg(long, default_value_t = 1)]
         jobs: usize,
         /// Only these run indices, comma-separated (as runs.csv numbers them).
-        #[arg(long, value_name = "I,J,…")]
-        only: Option<String>,
+        #[arg(long, value_name = "I,J,…", value_delimiter = ',')]
+        only: Option<Vec<usize>>,
         /// Run failed runs again (by default they are skipped).
         #[arg(long)]
         retry_failed: bool,
@@ -79,8 +79,8 @@ pub enum Cmd {
         #[arg(long, value_name = "DIR2")]
         out: Option<PathBuf>,
         /// The control setting, by axis values: AXIS=VALUE,… (e.g. keep=1).
-        #[arg(long, value_name = "AXIS=VALUE,…")]
-        control: Option<String>,
+        #[arg(long, value_name = "AXIS=VALUE,…", value_delimiter = ',', value_parser = axis_value)]
+        control: Vec<(String, String)>,
         /// The progress.csv column. Default AverageReturn.
         #[arg(long, default_value = "AverageReturn")]
         column: String,
@@ -166,8 +166,8 @@ pub enum Cmd {
         #[arg(long)]
         delta: Option<f64>,
         /// The control setting AXIS=VALUE,… (default: the grid's decision control).
-        #[arg(long, value_name = "AXIS=VALUE,…")]
-        control: Option<String>,
+        #[arg(long, value_name = "AXIS=VALUE,…", value_delimiter = ',', value_parser = axis_value)]
+        control: Vec<(String, String)>,
         /// The progress.csv column (default: the grid's decision column, else AverageReturn).
         #[arg(long)]
         column: Option<String>,
@@ -204,27 +204,18 @@ pub enum Study {
     Tolerance,
 }
 
-fn indices(s: &str) -> Result<Vec<usize>> {
-    s.split(',')
-        .map(|t| {
-            t.trim().parse::<usize>().map_err(|_| {
-                Error::bad_input(format!(
-                    "--only: `{t}` is not a run index; valid: I,J,… (non-negative integers)"
-                ))
-            })
-        })
-        .collect()
+/// One `AXIS=VALUE` of a control setting.
+fn axis_value(kv: &str) -> std::result::Result<(String, String), String> {
+    kv.split_once('=')
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .filter(|(k, _)| !k.is_empty())
+        .ok_or_else(|| format!("`{kv}` is not AXIS=VALUE"))
 }
 
-/// `AXIS=VALUE,…` as pairs.
-pub fn parse_control(s: &str) -> Result<Vec<(String, String)>> {
+/// `AXIS=VALUE,…` as pairs (a pilot's `DIR@CONTROL@BY` holds one).
+fn parse_control(s: &str) -> Result<Vec<(String, String)>> {
     s.split(',')
-        .map(|kv| {
-            kv.split_once('=')
-                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
-                .filter(|(k, _)| !k.is_empty())
-                .ok_or_else(|| Error::bad_input(format!("--control: `{kv}` is not AXIS=VALUE")))
-        })
+        .map(|kv| axis_value(kv).map_err(|e| Error::bad_input(format!("--control: {e}"))))
         .collect()
 }
 
@@ -278,7 +269,7 @@ pub fn run(a: &Args) -> Result<()> {
             let p = plan::load(&abs)?;
             let opt = RunOptions {
                 jobs: *jobs,
-                only: only.as_deref().map(indices).transpose()?,
+                only: only.clone(),
                 retry_failed: *retry_failed,
                 plain: *plain,
             };
@@ -416,11 +407,7 @@ pub fn run(a: &Args) -> Result<()> {
             let out = out.as_ref().map(|o| here.join(o));
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let mut control = control
-                .as_deref()
-                .map(parse_control)
-                .transpose()?
-                .unwrap_or_default();
+            let mut control = control.clone();
             let design = match (&p.decision, metric, delta) {
                 (Some(_), Some(_), _) => {
                     return Err(Error::bad_input(
@@ -531,14 +518,14 @@ pub fn run(a: &Args) -> Result<()> {
                 (None, None) => return Err(missing("metric")),
             };
             let delta = delta.or(d.map(|d| d.delta)).ok_or_else(|| missing("delta"))?;
-            let control = match (control, d) {
-                (Some(c), _) => parse_control(c)?,
-                (None, Some(d)) => d
+            let control = match (control.is_empty(), d) {
+                (false, _) => control.clone(),
+                (true, Some(d)) => d
                     .control
                     .iter()
                     .map(|(k, v)| (k.clone(), value_text(v)))
                     .collect(),
-                (None, None) => return Err(missing("control")),
+                (true, None) => return Err(missing("control")),
             };
             let column = column
                 .clone()

@@ -51,8 +51,8 @@ pub struct Args {
     #[arg(long)]
     pub env: Option<String>,
     /// Seed, or a comma list of seeds (one run each) [seed]
-    #[arg(long)]
-    pub seed: Option<String>,
+    #[arg(long, value_name = "S,S,…", value_delimiter = ',')]
+    pub seed: Option<Vec<u64>>,
     /// Epochs (DDPG: epoch_length steps; TRPO: iterations) [epochs]
     #[arg(long)]
     pub epochs: Option<usize>,
@@ -82,11 +82,11 @@ pub struct Args {
     pub checkpoint_every: Option<usize>,
 
     /// DDPG actor hidden sizes, e.g. 32,32 [ddpg.policy_hidden_sizes]
-    #[arg(long)]
-    pub policy_hidden_sizes: Option<String>,
+    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
+    pub policy_hidden_sizes: Option<Vec<usize>>,
     /// DDPG critic hidden sizes [ddpg.qf_hidden_sizes]
-    #[arg(long)]
-    pub qf_hidden_sizes: Option<String>,
+    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
+    pub qf_hidden_sizes: Option<Vec<usize>>,
     /// [ddpg.batch_size]
     #[arg(long)]
     pub batch_size: Option<usize>,
@@ -158,8 +158,8 @@ pub struct Args {
     pub eval_steps: Option<usize>,
 
     /// TRPO mean-network hidden sizes [trpo.hidden_sizes]
-    #[arg(long)]
-    pub trpo_hidden_sizes: Option<String>,
+    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
+    pub trpo_hidden_sizes: Option<Vec<usize>>,
     /// TRPO steps per iteration [trpo.batch_size]
     #[arg(long)]
     pub trpo_batch_size: Option<usize>,
@@ -189,15 +189,6 @@ pub struct Args {
     pub center_adv: Option<bool>,
 }
 
-fn sizes(flag: &str, s: &str) -> Result<Value> {
-    let v: std::result::Result<Vec<usize>, _> = s.split(',').map(|x| x.trim().parse::<usize>()).collect();
-    v.map(|v| json!(v)).map_err(|_| {
-        Error::bad_input(format!(
-            "{flag} `{s}`: expected comma-separated layer widths like 32,32"
-        ))
-    })
-}
-
 fn overrides(a: &Args) -> Result<Vec<(&'static str, Value)>> {
     let mut o: Vec<(&'static str, Value)> = Vec::new();
     macro_rules! put {
@@ -221,10 +212,10 @@ fn overrides(a: &Args) -> Result<Vec<(&'static str, Value)>> {
     put!(a.requantize_every, "requantize_every");
     put!(a.checkpoint_every, "checkpoint_every");
     if let Some(s) = &a.policy_hidden_sizes {
-        o.push(("ddpg.policy_hidden_sizes", sizes("--policy-hidden-sizes", s)?));
+        o.push(("ddpg.policy_hidden_sizes", json!(s)));
     }
     if let Some(s) = &a.qf_hidden_sizes {
-        o.push(("ddpg.qf_hidden_sizes", sizes("--qf-hidden-sizes", s)?));
+        o.push(("ddpg.qf_hidden_sizes", json!(s)));
     }
     put!(a.batch_size, "ddpg.batch_size");
     put!(a.epoch_length, "ddpg.epoch_length");
@@ -258,7 +249,7 @@ fn overrides(a: &Args) -> Result<Vec<(&'static str, Value)>> {
     put!(a.eval_episodes, "evaluation.episodes");
     put!(a.eval_steps, "evaluation.steps");
     if let Some(s) = &a.trpo_hidden_sizes {
-        o.push(("trpo.hidden_sizes", sizes("--trpo-hidden-sizes", s)?));
+        o.push(("trpo.hidden_sizes", json!(s)));
     }
     put!(a.trpo_batch_size, "trpo.batch_size");
     put!(a.gae_lambda, "trpo.gae_lambda");
@@ -270,17 +261,6 @@ fn overrides(a: &Args) -> Result<Vec<(&'static str, Value)>> {
     put!(a.init_std, "trpo.init_std");
     put!(a.center_adv, "trpo.center_adv");
     Ok(o)
-}
-
-/// Parse `--seed` (one seed or a comma list).
-fn seeds(s: &str) -> Result<Vec<u64>> {
-    let v: std::result::Result<Vec<u64>, _> = s.split(',').map(|x| x.trim().parse::<u64>()).collect();
-    match v {
-        Ok(v) if !v.is_empty() => Ok(v),
-        _ => Err(Error::bad_input(format!(
-            "--seed `{s}`: expected a seed or a comma list of seeds in [0, 2^64)"
-        ))),
-    }
 }
 
 pub fn run(a: &Args) -> Result<()> {
@@ -322,7 +302,7 @@ pub fn run(a: &Args) -> Result<()> {
     };
     let ov = overrides(a)?;
     let seed_list = match &a.seed {
-        Some(s) => seeds(s)?,
+        Some(s) => s.clone(),
         None => vec![TrainConfig::resolve(text.as_ref().map(|(t, n)| (t.as_str(), n.as_str())), &ov)?.seed],
     };
     let mut runs = Vec::new();

@@ -788,7 +788,11 @@ fn pos(path: &str, v: f64, hi: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 && v <= hi {
         Ok(())
     } else {
-        Err(Error::out_of_range(path, num(v), &format!("(0, {}]", num(hi))))
+        Err(Error::out_of_range(
+            path,
+            readable(v),
+            &format!("(0, {}]", readable(hi)),
+        ))
     }
 }
 
@@ -797,13 +801,17 @@ fn nonneg(path: &str, v: f64, hi: f64) -> Result<()> {
     if v.is_finite() && v >= 0.0 && v <= hi {
         Ok(())
     } else {
-        Err(Error::out_of_range(path, num(v), &format!("[0, {}]", num(hi))))
+        Err(Error::out_of_range(
+            path,
+            readable(v),
+            &format!("[0, {}]", readable(hi)),
+        ))
     }
 }
 
 /// A number as a reader would write it: plain for moderate magnitudes, scientific otherwise
 /// (`-2e-11`, not `-0.00000000002`).
-fn num(v: f64) -> String {
+fn readable(v: f64) -> String {
     if v == 0.0 || !v.is_finite() || (1e-3..1e6).contains(&v.abs()) {
         format!("{v}")
     } else {

@@ -357,7 +357,7 @@ pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
 }
 
 /// A number with `digits` decimals, `–` for NaN (the reports' tables).
-pub fn num(v: f64, digits: usize) -> String {
+pub fn fixed(v: f64, digits: usize) -> String {
     if v.is_nan() {
         "–".into()
     } else {
@@ -394,14 +394,14 @@ impl Report {
         s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for r in &self.rows {
             let f = &r.final_value;
-            let per: Vec<String> = r.finals.iter().map(|v| num(*v, 1)).collect();
+            let per: Vec<String> = r.finals.iter().map(|v| fixed(*v, 1)).collect();
             let n = if r.unfinished > 0 {
                 format!("{} (+{} unfinished)", r.n, r.unfinished)
             } else {
                 r.n.to_string()
             };
             let (d, p) = match &r.vs_control {
-                Some(w) => (num(w.diff, 1), pval(w.p)),
+                Some(w) => (fixed(w.diff, 1), pval(w.p)),
                 None => ("control".into(), "–".into()),
             };
             let share = |x: f64| {
@@ -414,13 +414,13 @@ impl Report {
             s += &format!(
                 "| {} | {n} | {} ± {} [{}, {}] | {} | {d} | {p} | {} | {} | {} | {} | {} | {} |\n",
                 r.label,
-                num(f.mean, 1),
-                num(f.half_width, 1),
-                num(f.lo(), 1),
-                num(f.hi(), 1),
+                fixed(f.mean, 1),
+                fixed(f.half_width, 1),
+                fixed(f.lo(), 1),
+                fixed(f.hi(), 1),
                 per.join(", "),
                 r.p_holm.map_or("–".into(), pval),
-                r.detectable_diff.map_or("–".into(), |x| num(x, 1)),
+                r.detectable_diff.map_or("–".into(), |x| fixed(x, 1)),
                 if r.acting_energy_per_epoch_j.is_nan() {
                     "–".into()
                 } else {

@@ -19,7 +19,7 @@ use super::grid::Decision;
 use super::looks::{self, Looks, Verdict};
 use super::metric::Metric;
 use super::plan::Plan;
-use super::report::{ALPHA, Setting, num, pval};
+use super::report::{ALPHA, Setting, fixed, pval};
 use super::sequential::{Family, Kind, Spending};
 use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
@@ -295,19 +295,19 @@ impl Decided {
                 "| {} | {} | {} [{}, {}] |",
                 r.setting,
                 p.n,
-                num(p.mean, 1),
-                num(p.ci95_low, 1),
-                num(p.ci95_high, 1)
+                fixed(p.mean, 1),
+                fixed(p.ci95_low, 1),
+                fixed(p.ci95_high, 1)
             );
             s += &match &r.vs_control {
                 None => format!("{head} control | – | – | – | – | – |\n"),
                 Some(c) => format!(
                     "{head} {} [{}, {}] [{}, {}] | {} | {} | {:.2} [{:.2}, {:.2}] | {:.2}, {:.2} | **{}**{} |\n",
-                    num(c.diff, 1),
-                    num(c.diff_ci95.0, 1),
-                    num(c.diff_ci95.1, 1),
-                    num(c.diff_ci90.0, 1),
-                    num(c.diff_ci90.1, 1),
+                    fixed(c.diff, 1),
+                    fixed(c.diff_ci95.0, 1),
+                    fixed(c.diff_ci95.1, 1),
+                    fixed(c.diff_ci90.0, 1),
+                    fixed(c.diff_ci90.1, 1),
                     pval(c.p_superiority),
                     pval(c.p_equivalence),
                     c.prob_improvement,
@@ -339,12 +339,12 @@ impl Decided {
             for x in &r.scores {
                 s += &format!(
                     " {} [{}, {}] | {} [{}, {}] |",
-                    num(x.mean, 1),
-                    num(x.ci95_low, 1),
-                    num(x.ci95_high, 1),
-                    num(x.iqm, 1),
-                    num(x.iqm_ci95_low, 1),
-                    num(x.iqm_ci95_high, 1)
+                    fixed(x.mean, 1),
+                    fixed(x.ci95_low, 1),
+                    fixed(x.ci95_high, 1),
+                    fixed(x.iqm, 1),
+                    fixed(x.iqm_ci95_low, 1),
+                    fixed(x.iqm_ci95_high, 1)
                 );
             }
             s += "\n";

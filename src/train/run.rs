@@ -165,7 +165,7 @@ fn start_in(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary>
     run.write_config()?;
     run.progress.write()?;
     run.checkpoint()?;
-    run.go(rep)
+    run.train_to_end(rep)
 }
 
 /// Run `cfg` in `out` to its end: from its checkpoint when it has one (the settings there
@@ -193,7 +193,7 @@ pub fn resume(out: &Path, rep: &Reporter) -> Result<RunSummary> {
     let cfg = TrainConfig::resolve(Some((&text, &cpath.display().to_string())), &[])?;
     let mut r = Reader::open(&out.join("checkpoint.bin"))?;
     let mut run = Run::new(cfg, out, Some(&mut r))?;
-    run.go(rep)
+    run.train_to_end(rep)
 }
 
 /// Run several jobs (config, output folder) on `jobs` threads. Each run is independent
@@ -498,7 +498,7 @@ impl Run {
         }
     }
 
-    fn go(&mut self, rep: &Reporter) -> Result<RunSummary> {
+    fn train_to_end(&mut self, rep: &Reporter) -> Result<RunSummary> {
         let mut last_ret = self.progress.last_value("AverageReturn");
         while self.epoch < self.cfg.epochs {
             let t0 = Instant::now();

@@ -1535,7 +1535,7 @@ pub fn csv_header() -> Vec<String> {
     h
 }
 
-fn num(v: f64) -> String {
+fn csv_field(v: f64) -> String {
     crate::report::format::csv_num(Some(v).filter(|x| x.is_finite()))
 }
 
@@ -1558,36 +1558,36 @@ pub fn csv(ex: &Exploration) -> String {
                 d.to_string(),
                 n.clone(),
                 e.clone(),
-                num(r.keep_p),
+                csv_field(r.keep_p),
                 r.mask_seed.to_string(),
-                num(sig.mean),
-                num(sig.var),
-                num(sig.mean_abs),
-                num(sig.moved),
+                csv_field(sig.mean),
+                csv_field(sig.var),
+                csv_field(sig.mean_abs),
+                csv_field(sig.moved),
                 cd.map_or_else(empty, |c| c.tested.to_string()),
-                cd.map_or_else(|| "1".into(), |c| num(c.var_ratio)),
-                cd.map_or_else(empty, |c| num(c.var_p)),
-                cd.map_or_else(empty, |c| num(c.var_p_holm)),
+                cd.map_or_else(|| "1".into(), |c| csv_field(c.var_ratio)),
+                cd.map_or_else(empty, |c| csv_field(c.var_p)),
+                cd.map_or_else(empty, |c| csv_field(c.var_p_holm)),
                 cd.map_or_else(empty, |c| c.var_differs.to_string()),
             ];
-            row.extend(sig.acf.iter().map(|&v| num(v)));
+            row.extend(sig.acf.iter().map(|&v| csv_field(v)));
             for k in 0..MAX_LAG {
-                row.push(cd.map_or_else(empty, |c| num(c.acf_diff[k])));
+                row.push(cd.map_or_else(empty, |c| csv_field(c.acf_diff[k])));
             }
             for k in 0..MAX_LAG {
-                row.push(cd.map_or_else(empty, |c| num(c.acf_p_holm[k])));
+                row.push(cd.map_or_else(empty, |c| csv_field(c.acf_p_holm[k])));
             }
             row.push(t.tested[d].to_string());
-            row.push(num(t.noise_var[d]));
-            row.extend(t.acf[d].iter().map(|&v| num(v)));
-            row.extend(t.p_holm[d].iter().map(|&v| num(v)));
+            row.push(csv_field(t.noise_var[d]));
+            row.extend(t.acf[d].iter().map(|&v| csv_field(v)));
+            row.extend(t.p_holm[d].iter().map(|&v| csv_field(v)));
             row.push(t.permutations.to_string());
             row.push(c.map_or_else(empty, |c| c.seed.to_string()));
             row.push(t.twin_seed.to_string());
             row.push(t.seed.to_string());
-            row.push(num(t.alpha));
-            row.push(c.map_or_else(empty, |c| num(c.mde_lag1)));
-            row.push(num(t.mde_lag1));
+            row.push(csv_field(t.alpha));
+            row.push(c.map_or_else(empty, |c| csv_field(c.mde_lag1)));
+            row.push(csv_field(t.mde_lag1));
             debug_assert_eq!(row.len(), width);
             out.push_str(&csv_line(&row));
         }
@@ -1608,14 +1608,18 @@ pub fn csv(ex: &Exploration) -> String {
                 } else {
                     String::new()
                 },
-                if sampled { num(sig.mean) } else { "0".into() },
-                num(if sampled { sig.var } else { ex.ou.var_stationary }),
-                if sampled { num(sig.mean_abs) } else { String::new() },
+                if sampled { csv_field(sig.mean) } else { "0".into() },
+                csv_field(if sampled { sig.var } else { ex.ou.var_stationary }),
+                if sampled {
+                    csv_field(sig.mean_abs)
+                } else {
+                    String::new()
+                },
                 String::new(),
             ];
             row.extend(std::iter::repeat_n(String::new(), 5));
             let acf = if sampled { &sig.acf } else { &ex.ou.acf_analytic };
-            row.extend(acf.iter().map(|&v| num(v)));
+            row.extend(acf.iter().map(|&v| csv_field(v)));
             row.resize(width, String::new());
             out.push_str(&csv_line(&row));
         }
