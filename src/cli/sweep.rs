@@ -7,6 +7,7 @@ use crate::sweep::grid::value_text;
 use crate::sweep::plan::{self, Planned};
 use crate::sweep::report;
 use crate::sweep::slurm::{self, SlurmOptions};
+use crate::sweep::study::Study as _;
 use clap::{Args as ClapArgs, Subcommand};
 use std::path::PathBuf;
 
@@ -460,32 +461,28 @@ pub fn run(a: &Args) -> Result<()> {
                 } else {
                     (out.join(name), format!("sweep {}, {name}", p.name))
                 };
-                r.write(&dest, &title)?;
+                let mut files = r.write(&dest, &title)?;
                 if !name.is_empty() {
                     println!("## {name}\n");
                 }
                 print!("{}", r.markdown());
-                let mut files =
-                    "report.md, report.csv, report.json, curves_epoch.svg, curves_env_steps.svg".to_string();
                 if let Some(d) = &decided {
-                    d.write(&dest, &title)?;
+                    files.extend(d.write(&dest, &title)?);
                     print!("\n{}", d.markdown());
-                    files += ", decision.md, decision.csv, decision.json";
                 }
                 if study.contains(&Study::Pareto) {
                     let f =
                         crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
-                    f.write(&dest, &title)?;
+                    files.extend(f.write(&dest, &title)?);
                     print!("\n{}", f.markdown());
-                    files += ", pareto.md, pareto.csv, pareto.json, pareto.svg";
                 }
                 if study.contains(&Study::Tolerance) {
                     let t =
                         crate::sweep::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
-                    t.write(&dest, &title)?;
+                    files.extend(t.write(&dest, &title)?);
                     print!("\n{}", t.markdown());
-                    files += ", tolerance.md, tolerance.csv, tolerance.json, tolerance.svg";
                 }
+                let files = files.join(", ");
                 println!("\nwritten to {} ({files})\n", dest.display());
             }
             Ok(())

@@ -39,5 +39,6 @@ pub mod sequential;
 pub mod slurm;
 pub mod state;
 pub mod stats;
+pub mod study;
 pub mod tolerance;
 pub mod verdicts;

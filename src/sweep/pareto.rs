@@ -14,9 +14,8 @@ use super::report::{Report, Setting};
 use super::stats::Interval;
 use crate::epp::actor::{ActorWorkload, evaluate};
 use crate::error::{Error, Result};
-use crate::report::{csv_line, csv_num, eng_sig, write_atomic, write_json};
+use crate::report::{csv_line, csv_num, eng_sig};
 use serde::Serialize;
-use std::path::Path;
 
 /// Forward passes of the actor workload behind each point's Γ (`epp --workload actor`'s
 /// default, `crate::epp::actor::DEFAULT_FORWARDS`).
@@ -329,17 +328,6 @@ impl Front {
         s
     }
 
-    /// Write pareto.md, pareto.csv, pareto.json and pareto.svg into `dir`.
-    pub fn write(&self, dir: &Path, title: &str) -> Result<()> {
-        write_atomic(
-            &dir.join("pareto.md"),
-            format!("# {title}: reward–energy front\n\n{}", self.markdown()).as_bytes(),
-        )?;
-        write_atomic(&dir.join("pareto.csv"), self.csv().as_bytes())?;
-        write_json(&dir.join("pareto.json"), self)?;
-        write_atomic(&dir.join("pareto.svg"), self.svg(title)?.as_bytes())
-    }
-
     /// Two panels: final return against acting energy per epoch, and against energy per mask
     /// bit; log-x, 95% error bars, one colour per architecture, the front as a line.
     pub fn svg(&self, title: &str) -> Result<String> {
@@ -480,6 +468,28 @@ impl Front {
             root.present().map_err(|e| err(e.to_string()))?;
         }
         Ok(s)
+    }
+}
+
+impl super::study::Study for Front {
+    fn stem(&self) -> &'static str {
+        "pareto"
+    }
+
+    fn heading(&self) -> &'static str {
+        ": reward–energy front"
+    }
+
+    fn markdown(&self) -> String {
+        Front::markdown(self)
+    }
+
+    fn csv(&self) -> String {
+        Front::csv(self)
+    }
+
+    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
+        Ok(vec![("pareto.svg".into(), Front::svg(self, title)?)])
     }
 }
 

@@ -17,7 +17,7 @@ use super::plan::{Plan, setting_label};
 use super::state::{State, state};
 use super::stats::{self, Interval, Welch};
 use crate::error::{Error, Result};
-use crate::report::{csv_line, csv_num, eng_sig, write_atomic, write_json};
+use crate::report::{csv_line, csv_num, eng_sig};
 use crate::train::progress;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -485,26 +485,6 @@ impl Report {
         }
         s
     }
-
-    /// Write report.md, report.csv, report.json and the two figures into `dir`.
-    pub fn write(&self, dir: &Path, title: &str) -> Result<()> {
-        write_atomic(
-            &dir.join("report.md"),
-            format!("# {title}\n\n{}", self.markdown()).as_bytes(),
-        )?;
-        write_atomic(&dir.join("report.csv"), self.csv().as_bytes())?;
-        write_json(&dir.join("report.json"), self)?;
-        let y = format!("{} (mean, 95% band over seeds)", self.column);
-        write_atomic(
-            &dir.join("curves_epoch.svg"),
-            curves_svg(&self.curves, title, &y, false)?.as_bytes(),
-        )?;
-        write_atomic(
-            &dir.join("curves_env_steps.svg"),
-            curves_svg(&self.curves, title, &y, true)?.as_bytes(),
-        )?;
-        Ok(())
-    }
 }
 
 /// Mean lines with translucent 95% bands, against epochs or environment steps.
@@ -583,6 +563,38 @@ pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -
         root.present().map_err(|e| err(e.to_string()))?;
     }
     Ok(s)
+}
+
+impl super::study::Study for Report {
+    fn stem(&self) -> &'static str {
+        "report"
+    }
+
+    fn heading(&self) -> &'static str {
+        ""
+    }
+
+    fn markdown(&self) -> String {
+        Report::markdown(self)
+    }
+
+    fn csv(&self) -> String {
+        Report::csv(self)
+    }
+
+    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
+        let y = format!("{} (mean, 95% band over seeds)", self.column);
+        Ok(vec![
+            (
+                "curves_epoch.svg".into(),
+                curves_svg(&self.curves, title, &y, false)?,
+            ),
+            (
+                "curves_env_steps.svg".into(),
+                curves_svg(&self.curves, title, &y, true)?,
+            ),
+        ])
+    }
 }
 
 #[cfg(test)]

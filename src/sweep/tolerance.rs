@@ -20,9 +20,8 @@ use super::stats::Interval;
 use crate::error::{Error, Result};
 use crate::mask::{Hardware, Ideal, MaskSource, StreamId};
 use crate::quality::{self, Verdict};
-use crate::report::{csv_line, csv_num, eng_sig, write_atomic, write_json};
+use crate::report::{csv_line, csv_num, eng_sig};
 use serde::Serialize;
-use std::path::Path;
 
 /// Bits the battery draws per setting by default (2²⁰, the size of the committed
 /// `docs/experiments/runs/tolerance-battery/` reports).
@@ -627,17 +626,6 @@ impl Tolerance {
         s
     }
 
-    /// Write tolerance.md, tolerance.csv, tolerance.json and tolerance.svg into `dir`.
-    pub fn write(&self, dir: &Path, title: &str) -> Result<()> {
-        write_atomic(
-            &dir.join("tolerance.md"),
-            format!("# {title}: non-ideality tolerance\n\n{}", self.markdown()).as_bytes(),
-        )?;
-        write_atomic(&dir.join("tolerance.csv"), self.csv().as_bytes())?;
-        write_json(&dir.join("tolerance.json"), self)?;
-        write_atomic(&dir.join("tolerance.svg"), self.svg(title)?.as_bytes())
-    }
-
     /// One panel per kind with levels beyond zero: the final return (mean, 95% bar) against
     /// the level, `none` at level 0, the control's interval as a grey band; a ring marks a
     /// level the battery fails.
@@ -750,6 +738,28 @@ impl Tolerance {
             root.present().map_err(|e| err(e.to_string()))?;
         }
         Ok(s)
+    }
+}
+
+impl super::study::Study for Tolerance {
+    fn stem(&self) -> &'static str {
+        "tolerance"
+    }
+
+    fn heading(&self) -> &'static str {
+        ": non-ideality tolerance"
+    }
+
+    fn markdown(&self) -> String {
+        Tolerance::markdown(self)
+    }
+
+    fn csv(&self) -> String {
+        Tolerance::csv(self)
+    }
+
+    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
+        Ok(vec![("tolerance.svg".into(), Tolerance::svg(self, title)?)])
     }
 }
 

@@ -23,9 +23,8 @@ use super::report::{ALPHA, Setting, fixed, pval};
 use super::sequential::{Family, Kind, Spending};
 use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
-use crate::report::{csv_line, csv_num, write_atomic, write_json};
+use crate::report::{csv_line, csv_num};
 use serde::Serialize;
-use std::path::Path;
 
 /// Bootstrap replications of the intervals by default (rliable's default for intervals).
 pub const DEFAULT_BOOTSTRAP_REPS: usize = 50_000;
@@ -425,16 +424,6 @@ impl Decided {
         }
         s
     }
-
-    /// Write decision.md, decision.csv, decision.json into `dir`.
-    pub fn write(&self, dir: &Path, title: &str) -> Result<()> {
-        write_atomic(
-            &dir.join("decision.md"),
-            format!("# {title}: decisions\n\n{}", self.markdown()).as_bytes(),
-        )?;
-        write_atomic(&dir.join("decision.csv"), self.csv().as_bytes())?;
-        write_json(&dir.join("decision.json"), self)
-    }
 }
 
 /// The design of a one-look decision on any grid, from `--metric`, `--delta` and the
@@ -459,4 +448,27 @@ pub fn adhoc_design(column: &str, metric: &str, delta: f64) -> Result<Decision> 
             spending: None,
         },
     })
+}
+
+impl super::study::Study for Decided {
+    fn stem(&self) -> &'static str {
+        "decision"
+    }
+
+    fn heading(&self) -> &'static str {
+        ": decisions"
+    }
+
+    fn markdown(&self) -> String {
+        Decided::markdown(self)
+    }
+
+    fn csv(&self) -> String {
+        Decided::csv(self)
+    }
+
+    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
+        let _ = title;
+        Ok(Vec::new())
+    }
 }
