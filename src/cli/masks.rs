@@ -55,22 +55,6 @@ pub struct SourceArgs {
     pub precision_bits: u32,
 }
 
-impl Default for SourceArgs {
-    /// No source chosen; seed 1 and 16-bit precision, as on the command line.
-    fn default() -> Self {
-        SourceArgs {
-            hw: None,
-            ideal: false,
-            replay: None,
-            wrap: false,
-            keep: None,
-            lanes: None,
-            seed: 1,
-            precision_bits: crate::rng::bernoulli::DEFAULT_PRECISION_BITS,
-        }
-    }
-}
-
 impl SourceArgs {
     /// The source these flags name, as the library takes it.
     pub fn spec(&self) -> SourceSpec {
