@@ -114,24 +114,19 @@ pub fn render_table(headers: &[&str], rows: &[Vec<String>]) -> String {
     out
 }
 
-/// One CSV field, quoted (RFC 4180) only when it holds a comma, quote or line break.
-pub fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-/// One CSV line (with its `\n`) from fields.
+/// One CSV line (with its `\n`) from fields, encoded by the `csv` crate (RFC 4180): a field is
+/// quoted only when it holds a comma, a quote or a line break, with quotes doubled.
 pub fn csv_line<S: AsRef<str>>(fields: &[S]) -> String {
-    let mut s = fields
-        .iter()
-        .map(|f| csv_field(f.as_ref()))
-        .collect::<Vec<_>>()
-        .join(",");
-    s.push('\n');
-    s
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // The csv writer fails only on I/O errors of what it writes into; into memory it cannot,
+    // so the empty fallback is unreachable (and no report path may panic).
+    let ok = w.write_record(fields.iter().map(|f| f.as_ref())).is_ok();
+    match (ok, w.into_inner()) {
+        (true, Ok(bytes)) => String::from_utf8(bytes).unwrap_or_default(),
+        _ => String::new(),
+    }
 }
 
 /// An `f64` for CSV: full precision (shortest round-trip form); NaN / ±inf as `nan` / `inf`
@@ -180,6 +175,8 @@ mod tests {
     #[test]
     fn csv_quoting() {
         assert_eq!(csv_line(&["a", "b,c", "d\"e"]), "a,\"b,c\",\"d\"\"e\"\n");
+        assert_eq!(csv_line(&["x\ny", "", "z"]), "\"x\ny\",,z\n");
+        assert_eq!(csv_line(&["plain", "1e-5"]), "plain,1e-5\n");
         assert_eq!(csv_num(Some(0.1)), "0.1");
         assert_eq!(csv_num(None), "");
     }

@@ -10,5 +10,5 @@ pub mod format;
 pub mod plot;
 
 pub use files::{AtomicFile, sha256_hex, write_atomic, write_json};
-pub use format::{csv_field, csv_line, csv_num, eng, eng_sig, render_table};
+pub use format::{csv_line, csv_num, eng, eng_sig, render_table};
 pub use plot::{GammaSeries, Line, gamma_vs_flux_svg, lines_svg};

@@ -1535,7 +1535,7 @@ pub fn csv_header() -> Vec<String> {
     h
 }
 
-fn csv_field(v: f64) -> String {
+fn csv_number(v: f64) -> String {
     crate::report::format::csv_num(Some(v).filter(|x| x.is_finite()))
 }
 
@@ -1558,36 +1558,36 @@ pub fn csv(ex: &Exploration) -> String {
                 d.to_string(),
                 n.clone(),
                 e.clone(),
-                csv_field(r.keep_p),
+                csv_number(r.keep_p),
                 r.mask_seed.to_string(),
-                csv_field(sig.mean),
-                csv_field(sig.var),
-                csv_field(sig.mean_abs),
-                csv_field(sig.moved),
+                csv_number(sig.mean),
+                csv_number(sig.var),
+                csv_number(sig.mean_abs),
+                csv_number(sig.moved),
                 cd.map_or_else(empty, |c| c.tested.to_string()),
-                cd.map_or_else(|| "1".into(), |c| csv_field(c.var_ratio)),
-                cd.map_or_else(empty, |c| csv_field(c.var_p)),
-                cd.map_or_else(empty, |c| csv_field(c.var_p_holm)),
+                cd.map_or_else(|| "1".into(), |c| csv_number(c.var_ratio)),
+                cd.map_or_else(empty, |c| csv_number(c.var_p)),
+                cd.map_or_else(empty, |c| csv_number(c.var_p_holm)),
                 cd.map_or_else(empty, |c| c.var_differs.to_string()),
             ];
-            row.extend(sig.acf.iter().map(|&v| csv_field(v)));
+            row.extend(sig.acf.iter().map(|&v| csv_number(v)));
             for k in 0..MAX_LAG {
-                row.push(cd.map_or_else(empty, |c| csv_field(c.acf_diff[k])));
+                row.push(cd.map_or_else(empty, |c| csv_number(c.acf_diff[k])));
             }
             for k in 0..MAX_LAG {
-                row.push(cd.map_or_else(empty, |c| csv_field(c.acf_p_holm[k])));
+                row.push(cd.map_or_else(empty, |c| csv_number(c.acf_p_holm[k])));
             }
             row.push(t.tested[d].to_string());
-            row.push(csv_field(t.noise_var[d]));
-            row.extend(t.acf[d].iter().map(|&v| csv_field(v)));
-            row.extend(t.p_holm[d].iter().map(|&v| csv_field(v)));
+            row.push(csv_number(t.noise_var[d]));
+            row.extend(t.acf[d].iter().map(|&v| csv_number(v)));
+            row.extend(t.p_holm[d].iter().map(|&v| csv_number(v)));
             row.push(t.permutations.to_string());
             row.push(c.map_or_else(empty, |c| c.seed.to_string()));
             row.push(t.twin_seed.to_string());
             row.push(t.seed.to_string());
-            row.push(csv_field(t.alpha));
-            row.push(c.map_or_else(empty, |c| csv_field(c.mde_lag1)));
-            row.push(csv_field(t.mde_lag1));
+            row.push(csv_number(t.alpha));
+            row.push(c.map_or_else(empty, |c| csv_number(c.mde_lag1)));
+            row.push(csv_number(t.mde_lag1));
             debug_assert_eq!(row.len(), width);
             out.push_str(&csv_line(&row));
         }
@@ -1608,10 +1608,10 @@ pub fn csv(ex: &Exploration) -> String {
                 } else {
                     String::new()
                 },
-                if sampled { csv_field(sig.mean) } else { "0".into() },
-                csv_field(if sampled { sig.var } else { ex.ou.var_stationary }),
+                if sampled { csv_number(sig.mean) } else { "0".into() },
+                csv_number(if sampled { sig.var } else { ex.ou.var_stationary }),
                 if sampled {
-                    csv_field(sig.mean_abs)
+                    csv_number(sig.mean_abs)
                 } else {
                     String::new()
                 },
@@ -1619,7 +1619,7 @@ pub fn csv(ex: &Exploration) -> String {
             ];
             row.extend(std::iter::repeat_n(String::new(), 5));
             let acf = if sampled { &sig.acf } else { &ex.ou.acf_analytic };
-            row.extend(acf.iter().map(|&v| csv_field(v)));
+            row.extend(acf.iter().map(|&v| csv_number(v)));
             row.resize(width, String::new());
             out.push_str(&csv_line(&row));
         }
