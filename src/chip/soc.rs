@@ -94,16 +94,8 @@ impl Soc {
         let h = &model.host;
         let rng = BernoulliWords::new(keep_p, DEFAULT_PRECISION_BITS, seed)
             .map_err(|e| e.context("software RNG keep p"))?;
-        Ok(Soc {
-            ledger: Ledger::new(1.0 / h.clock_hz),
-            energy_per_cycle_j: checked_energy("host.energy_per_cycle_j", h.energy_per_cycle_j)?,
-            stall_energy_per_cycle_j: checked_energy(
-                "host.stall_energy_per_cycle_j",
-                h.stall_energy_per_cycle_j,
-            )?,
-            keep_p,
-            host_pos: 0,
-            supply: Supply::Software(Box::new(SoftwareRng {
+        Soc::with_host(model, keep_p, || {
+            Ok(Supply::Software(Box::new(SoftwareRng {
                 rng,
                 cycles_per_bit: h.software_rng.cycles_per_bit,
                 energy_per_cycle_j: checked_energy(
@@ -114,7 +106,7 @@ impl Soc {
                 buf_pos: 64 * 64,
                 bits_made: 0,
                 cycles_charged: 0,
-            })),
+            })))
         })
     }
 
@@ -126,8 +118,14 @@ impl Soc {
         prices: CoprocPrices,
         keep_p: f64,
     ) -> Result<Soc> {
-        let h = &model.host;
         let cop = Coprocessor::new(model, bank, prices)?;
+        Soc::with_host(model, keep_p, || Ok(Supply::Hardware(Box::new(cop))))
+    }
+
+    /// `model`'s host (its ledger and cycle prices, checked first) around the bit supply
+    /// `supply` makes.
+    fn with_host(model: &HwModel, keep_p: f64, supply: impl FnOnce() -> Result<Supply>) -> Result<Soc> {
+        let h = &model.host;
         Ok(Soc {
             ledger: Ledger::new(1.0 / h.clock_hz),
             energy_per_cycle_j: checked_energy("host.energy_per_cycle_j", h.energy_per_cycle_j)?,
@@ -137,7 +135,7 @@ impl Soc {
             )?,
             keep_p,
             host_pos: 0,
-            supply: Supply::Hardware(Box::new(cop)),
+            supply: supply()?,
         })
     }
 
