@@ -17,10 +17,10 @@ setup:
 	python3 scripts/setup-mujoco.py
 
 run: build
-	./target/release/psoc epp $(HW) --out $(OUT)
-	./target/release/psoc epp --sweep-flux $(HW) --out $(OUT)/sweep
-	./target/release/psoc epp --workload actor $(HW) --sweep-keep 0.55,0.6,0.7,0.8,0.9,0.95 --out $(OUT)/actor
-	./target/release/psoc epp --workload bayesnet $(HW) --sweep-flux --out $(OUT)/bayesnet
+	./target/release/psoc epp synthetic $(HW) --out $(OUT)
+	./target/release/psoc epp synthetic --sweep-flux $(HW) --out $(OUT)/sweep
+	./target/release/psoc epp actor $(HW) --sweep-keep 0.55,0.6,0.7,0.8,0.9,0.95 --out $(OUT)/actor
+	./target/release/psoc epp bayesnet $(HW) --sweep-flux --out $(OUT)/bayesnet
 	./target/release/psoc demo $(HW) --out out
 
 test: setup

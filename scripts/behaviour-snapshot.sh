@@ -2,7 +2,7 @@
 # Record what a refactor must not change, so that two trees can be compared byte for byte:
 #   scripts/behaviour-snapshot.sh BIN OUTDIR     (run from the crate root)
 #   diff -r OUTDIR_before OUTDIR_after
-# It re-records the golden traces, runs `host run --json` and `epp --json` (and the flux sweep),
+# It re-records the golden traces, runs `host run --json` and `epp synthetic --json` (and the flux sweep),
 # and trains a 14-epoch Hopper-v5 DDPG run with ideal and with hw: masks; the WallSeconds column
 # of progress.csv is dropped, since it is the only column that depends on the machine's load.
 set -euo pipefail
@@ -26,9 +26,9 @@ for f in traces/*.psmask; do cmp "$f" "$OUT/traces/$(basename "$f")"; done
   --forwards 10000 --masks hw --json > "$OUT/host-run.json"
 HW="--hw hw-models/software-baseline.json --hw hw-models/cmos-lfsr.json --hw hw-models/pcmos-sa1100.json --hw hw-models/pcmos-modern.json"
 # shellcheck disable=SC2086
-"$BIN" epp $HW --json > "$OUT/epp.json"
+"$BIN" epp synthetic $HW --json > "$OUT/epp.json"
 # shellcheck disable=SC2086
-"$BIN" epp --sweep-flux $HW --out "$OUT/sweep" >/dev/null
+"$BIN" epp synthetic --sweep-flux $HW --out "$OUT/sweep" >/dev/null
 rm -f "$OUT/sweep/config.json"  # holds the output path
 for m in ideal hw:hw-models/pcmos-sa1100.json; do
   tag=${m%%:*}

@@ -150,7 +150,7 @@ fn epp_cli_writes_tables_json_csv_and_resolved_parameters() {
         "pcmos-sa1100.json",
         "pcmos-modern.json",
     ];
-    let mut args: Vec<String> = vec!["epp".into()];
+    let mut args: Vec<String> = vec!["epp".into(), "synthetic".into()];
     for f in files {
         args.push("--hw".into());
         args.push(hw_path(f).display().to_string());
@@ -243,7 +243,7 @@ fn epp_cli_writes_tables_json_csv_and_resolved_parameters() {
 
 #[test]
 fn epp_cli_default_model_and_json_output() {
-    let o = psoc_in_root(&["epp", "--json", "--requests", "50"]);
+    let o = psoc_in_root(&["epp", "synthetic", "--json", "--requests", "50"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["architectures"].as_array().unwrap().len(), 1);
@@ -254,19 +254,37 @@ fn epp_cli_default_model_and_json_output() {
 fn epp_cli_rejects_bad_input_with_exit_2() {
     let dup = hw_path("pcmos-sa1100.json").display().to_string();
     let cases: Vec<Vec<&str>> = vec![
-        vec!["epp", "--requests", "0"],
-        vec!["epp", "--bits", "0"],
-        vec!["epp", "--host-cycles", "0"],
-        vec!["epp", "--bits", "999999999999"],
-        vec!["epp", "--hw", "/nonexistent/model.json"],
-        vec!["epp", "--keep", "0.3"],
-        vec!["epp", "--keep", "0.99999999"],
-        vec!["epp", "--hw", &dup, "--hw", &dup],
-        vec!["epp", "--sweep-flux", "--host-cycles", "5"],
-        vec!["epp", "--sweep-flux", "--flux-min", "0"],
-        vec!["epp", "--sweep-flux", "--flux-min", "1e-300"],
-        vec!["epp", "--sweep-flux", "--flux-min", "1", "--flux-max", "0.1"],
+        vec!["epp", "synthetic", "--requests", "0"],
+        vec!["epp", "synthetic", "--bits", "0"],
+        vec!["epp", "synthetic", "--host-cycles", "0"],
+        vec!["epp", "synthetic", "--bits", "999999999999"],
+        vec!["epp", "synthetic", "--hw", "/nonexistent/model.json"],
+        vec!["epp", "synthetic", "--keep", "0.3"],
+        vec!["epp", "synthetic", "--keep", "0.99999999"],
+        vec!["epp", "synthetic", "--hw", &dup, "--hw", &dup],
+        vec!["epp", "synthetic", "--sweep-flux", "--host-cycles", "5"],
+        vec!["epp", "synthetic", "--sweep-flux", "--flux-min", "0"],
+        vec!["epp", "synthetic", "--sweep-flux", "--flux-min", "1e-300"],
+        vec![
+            "epp",
+            "synthetic",
+            "--sweep-flux",
+            "--flux-min",
+            "1",
+            "--flux-max",
+            "0.1",
+        ],
+        // Flags of the flux sweep without it, flags of another workload, no workload at all.
+        vec!["epp", "synthetic", "--flux-min", "0.01"],
+        vec!["epp", "synthetic", "--layers", "3,4,1"],
     ];
+    // No workload: the usage, naming the three, and exit 2.
+    let o = psoc_in_root(&["epp"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for w in ["synthetic", "actor", "bayesnet"] {
+        assert!(err.contains(w), "{err}");
+    }
     for c in cases {
         let o = psoc_in_root(&c);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -282,6 +300,7 @@ fn sweep_flux_writes_csv_and_svg_over_two_decades() {
     let out = dir.path().join("sweep");
     let o = psoc_in_root(&[
         "epp",
+        "synthetic",
         "--sweep-flux",
         "--hw",
         hw_path("pcmos-sa1100.json").to_str().unwrap(),
@@ -342,7 +361,6 @@ fn actor_workload_cli() {
     .collect();
     let mut args = vec![
         "epp",
-        "--workload",
         "actor",
         "--forwards",
         "3000",
@@ -423,7 +441,6 @@ fn actor_workload_cli() {
     assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
     let o = psoc_in_root(&[
         "epp",
-        "--workload",
         "actor",
         "--from-run",
         runp.to_str().unwrap(),
@@ -439,21 +456,21 @@ fn actor_workload_cli() {
     assert_eq!(j["results"][0]["mask_bits_per_forward"], 32);
 
     for (bad, name) in [
+        (vec!["epp", "actor", "--layers", "11,0,3"], "--layers"),
+        (vec!["epp", "actor", "--keep", "1.5"], "--keep"),
+        (vec!["epp", "actor", "--dropout-at", "hidden7"], "hidden7"),
+        (vec!["epp", "actor", "--sweep-keep", "0.8,x"], "--sweep-keep"),
+        (vec!["epp", "actor", "--sweep-flux"], "--sweep-flux"),
+        (vec!["epp", "synthetic", "--forwards", "10"], "--forwards"),
+        (vec!["epp", "actor", "--from-run", "x", "--keep", "0.8"], "--keep"),
         (
-            vec!["epp", "--workload", "actor", "--layers", "11,0,3"],
+            vec!["epp", "actor", "--from-run", "x", "--layers", "3,4,1"],
             "--layers",
         ),
-        (vec!["epp", "--workload", "actor", "--keep", "1.5"], "--keep"),
         (
-            vec!["epp", "--workload", "actor", "--dropout-at", "hidden7"],
-            "hidden7",
+            vec!["epp", "actor", "--from-run", "/nonexistent-run"],
+            "nonexistent-run",
         ),
-        (
-            vec!["epp", "--workload", "actor", "--sweep-keep", "0.8,x"],
-            "--sweep-keep",
-        ),
-        (vec!["epp", "--workload", "actor", "--sweep-flux"], "--sweep-flux"),
-        (vec!["epp", "--forwards", "10"], "--forwards"),
     ] {
         let o = psoc_in_root(&bad);
         let e = String::from_utf8_lossy(&o.stderr);
@@ -511,7 +528,6 @@ fn bayesnet_workload_cli() {
     let (sa, modern) = (hw_path("pcmos-sa1100.json"), hw_path("pcmos-modern.json"));
     let o = psoc_in_root(&[
         "epp",
-        "--workload",
         "bayesnet",
         "--net",
         net,
@@ -554,19 +570,16 @@ fn bayesnet_workload_cli() {
         assert!(d.path().join(f).exists(), "{f}");
     }
     for (bad, name) in [
+        (vec!["epp", "bayesnet", "--net", net, "--keep", "0.8"], "--keep"),
         (
-            vec!["epp", "--workload", "bayesnet", "--net", net, "--keep", "0.8"],
-            "--keep",
-        ),
-        (
-            vec!["epp", "--workload", "bayesnet", "--net", net, "--samples", "0"],
+            vec!["epp", "bayesnet", "--net", net, "--samples", "0"],
             "--samples",
         ),
         (
-            vec!["epp", "--workload", "bayesnet", "--net", "/nonexistent.json"],
+            vec!["epp", "bayesnet", "--net", "/nonexistent.json"],
             "nonexistent",
         ),
-        (vec!["epp", "--net", net], "--net"),
+        (vec!["epp", "synthetic", "--net", net], "--net"),
     ] {
         let o = psoc_in_root(&bad);
         let e = String::from_utf8_lossy(&o.stderr);

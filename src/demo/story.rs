@@ -39,7 +39,7 @@ fn actor_section(s: &mut String, w: &ActorWorkload, rs: &[ActorEpp]) {
         s,
         "## 1. EPP of the dropout actor\n\nThe real workload: {} forward passes of Hopper's DDPG actor {:?} on the fixed-point \
          host, dropout at the input at keep {}, masks from each architecture's generator, against the same host \
-         making every mask bit in software (`psoc epp --workload actor`).\n",
+         making every mask bit in software (`psoc epp actor`).\n",
         w.forwards, w.layers, w.keep
     );
     let _ = writeln!(
@@ -230,8 +230,8 @@ pub fn run(cfg: &DemoConfig, out: &Path) -> Result<PathBuf> {
     let _ = writeln!(
         s,
         "\n## Where to look next\n\nThe files beside this report: `epp_actor.json`, `gamma_vs_flux.{{svg,json}}`, \
-         `train/{{ideal,pcmos}}/` (config.json, progress.csv). The commands behind each part: `psoc epp --workload \
-         actor`, `psoc epp --sweep-flux`, `psoc train`; grids of runs: `psoc sweep` (`docs/sweeps.md`)."
+         `train/{{ideal,pcmos}}/` (config.json, progress.csv). The commands behind each part: `psoc epp \
+         actor`, `psoc epp synthetic --sweep-flux`, `psoc train`; grids of runs: `psoc sweep` (`docs/sweeps.md`)."
     );
     let path = out.join("report.md");
     write_atomic(&path, s.as_bytes())?;

@@ -1,5 +1,5 @@
 //! The EPP of the real workload: the dropout actor's forward passes on the fixed-point host
-//! (`psoc epp --workload actor`, `docs/epp.md`).
+//! (`psoc epp actor`, `docs/epp.md`).
 //!
 //! The same N forward passes of a quantized actor (rllab's DDPG actor shape, weights and
 //! observations from the seed) run twice: on the architecture, its masks from its mask

@@ -1,4 +1,4 @@
-//! Bayesian-network inference by sampling on the host (`psoc epp --workload bayesnet`): the
+//! Bayesian-network inference by sampling on the host (`psoc epp bayesnet`): the
 //! workload of the paper's Figure 5 and of its "EPP gain for Bayesian inference is 3 … using 7
 //! probabilistic switches".
 //!

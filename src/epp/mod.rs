@@ -3,16 +3,25 @@
 //!
 //! * [`actor`]: the dropout actor's forward passes on the host, architecture against baseline;
 //! * [`bayesnet`]: Bayesian-network inference by sampling, one switch per distinct CPT probability;
+//! * [`archs`]: the architectures a report compares and the record (config.json, resolved/)
+//!   it leaves beside its results;
+//! * [`synthetic_report`], [`actor_report`], [`bayesnet_report`]: each workload's report, as
+//!   text, JSON, CSV and SVG, written atomically;
 //! * [`gamma`]: Γ measured from two ledgers (eq. 4) and predicted in closed form (eq. 5);
 //! * [`synthetic`]: the synthetic workload (R requests of B bits after H host cycles), its
 //!   evaluation on every architecture and the flux sweep (Figure 5's analogue).
 //!
-//! Offers the rooms above (the CLI) `evaluate`, `sweep` and their results.
+//! Offers the rooms above `evaluate`, `sweep`, their results and the three reports (the CLI only
+//! parses flags and prints them).
 
 pub mod actor;
+pub mod actor_report;
+pub mod archs;
 pub mod bayesnet;
+pub mod bayesnet_report;
 pub mod gamma;
 pub mod synthetic;
+pub mod synthetic_report;
 
 pub use gamma::{Eq5Terms, measured_gamma, predicted_gamma};
 pub use synthetic::{

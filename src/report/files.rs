@@ -107,6 +107,11 @@ impl Drop for AtomicFile {
     }
 }
 
+/// `value` as pretty JSON, for a terminal (no final newline).
+pub fn pretty_json<T: serde::Serialize>(value: &T) -> Result<String> {
+    serde_json::to_string_pretty(value).map_err(|e| Error::internal(format!("cannot serialise JSON: {e}")))
+}
+
 /// Serialise `value` as pretty JSON (with a final newline) and write it atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let mut s = serde_json::to_string_pretty(value)

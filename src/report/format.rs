@@ -51,6 +51,20 @@ pub fn eng(v: f64, unit: &str) -> String {
     eng_sig(v, unit, 3)
 }
 
+/// A gain (Γ) for a human table: 5 significant digits, so that eq. 4 and eq. 5 can be told
+/// apart when they are close; plain decimals between 10⁻³ and 10⁵ (a gain of 0.99973 reads
+/// better than 999.73e-3); `n/a` when there is none.
+pub fn gain(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), |x| {
+        if x.is_finite() && (1e-3..1e5).contains(&x.abs()) {
+            let decimals = (4 - x.abs().log10().floor() as i32).max(0) as usize;
+            format!("{x:.decimals$}")
+        } else {
+            eng_sig(x, "", 5)
+        }
+    })
+}
+
 /// [`eng`] with `sig` significant digits (1..=17).
 pub fn eng_sig(v: f64, unit: &str, sig: usize) -> String {
     let sig = sig.clamp(1, 17);

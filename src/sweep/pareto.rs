@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num, eng_sig};
 use serde::Serialize;
 
-/// Forward passes of the actor workload behind each point's Γ (`epp --workload actor`'s
+/// Forward passes of the actor workload behind each point's Γ (`epp actor`'s
 /// default, `crate::epp::actor::DEFAULT_FORWARDS`).
 pub const DEFAULT_FORWARDS: u64 = crate::epp::actor::DEFAULT_FORWARDS;
 

@@ -240,7 +240,7 @@ pub struct RunPolicy {
     pub epochs: usize,
 }
 
-/// Load the actor of the run in `dir`: `config.json` (read as `psoc epp --from-run` and
+/// Load the actor of the run in `dir`: `config.json` (read as `psoc epp actor --from-run` and
 /// `psoc train --config` read it) and `policy.json` (checked against it: environment,
 /// algorithm, layer shapes and activations, parameter count, dropout). Errors name the file,
 /// the field and the value.

@@ -6,14 +6,17 @@
 //! (a `.psmask` trace, read once; running out is an error).
 //!
 //! For tools that need a run's kind of mask source outside a run (`psoc explore`); the seed is
-//! the caller's (a run derives one per epoch and stream).
+//! the caller's (a run derives one per epoch and stream). Also the actor workload of a finished
+//! run, for its EPP outside the run (`psoc epp actor --from-run`).
 
 use super::acting::MaskPlan;
 use super::config::{MaskSpec, TrainConfig};
-use crate::error::Result;
+use crate::epp::actor::ActorWorkload;
+use crate::error::{Error, Result};
 use crate::hw::GenKind;
 use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
 use crate::rng::bernoulli::DEFAULT_PRECISION_BITS;
+use std::path::Path;
 
 /// The architecture and spec behind `spec` (what `psoc train --masks` takes) for a run of
 /// `cfg`, checked to serve the run's keep probability when the bits come from hardware.
@@ -58,4 +61,27 @@ pub fn stream_lanes(plan: &MaskPlan) -> Option<u32> {
         (MaskSpec::Hw(_), GenKind::Pcmos | GenKind::Lfsr) => plan.model.mask_generator.lanes,
         _ => None,
     }
+}
+
+/// The actor workload of the run in `dir`: layer widths (observation, hidden…, action),
+/// dropout positions and keep p from its `config.json` (resolved as `psoc train` resolves
+/// it), `forwards` forward passes from `seed` — what `psoc epp actor --from-run` measures.
+/// Errors name the file and the field.
+pub fn actor_workload_of_run(dir: &Path, forwards: u64, seed: u64) -> Result<ActorWorkload> {
+    let p = dir.join("config.json");
+    let text = std::fs::read_to_string(&p).map_err(|e| Error::io_read(&p, e))?;
+    let cfg = TrainConfig::resolve(Some((&text, &p.display().to_string())), &[])?;
+    let env = crate::env::make_task(&cfg.env).map_err(|e| e.context(p.display().to_string()))?;
+    let mut layers = vec![env.obs_dim()];
+    layers.extend_from_slice(cfg.actor_hidden());
+    layers.push(env.action_dim());
+    let dropout_at = crate::nn::parse_positions(&cfg.dropout_at, cfg.actor_hidden().len())
+        .map_err(|e| e.context(format!("{}: dropout_at", p.display())))?;
+    Ok(ActorWorkload {
+        layers,
+        dropout_at,
+        keep: cfg.keep,
+        forwards,
+        seed,
+    })
 }
