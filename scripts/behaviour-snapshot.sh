@@ -24,11 +24,14 @@ LIST
 for f in traces/*.psmask; do cmp "$f" "$OUT/traces/$(basename "$f")"; done
 "$BIN" host run --hw hw-models/pcmos-sa1100.json --layers 17,32,32,6 --keep 0.8 --dropout-at input \
   --forwards 10000 --masks hw --json > "$OUT/host-run.json"
+# Binaries from before `epp` had subcommands take the synthetic workload as plain `epp`.
+EPP="epp synthetic"
+"$BIN" epp synthetic --help >/dev/null 2>&1 || EPP="epp"
 HW="--hw hw-models/software-baseline.json --hw hw-models/cmos-lfsr.json --hw hw-models/pcmos-sa1100.json --hw hw-models/pcmos-modern.json"
 # shellcheck disable=SC2086
-"$BIN" epp synthetic $HW --json > "$OUT/epp.json"
+"$BIN" $EPP $HW --json > "$OUT/epp.json"
 # shellcheck disable=SC2086
-"$BIN" epp synthetic --sweep-flux $HW --out "$OUT/sweep" >/dev/null
+"$BIN" $EPP --sweep-flux $HW --out "$OUT/sweep" >/dev/null
 rm -f "$OUT/sweep/config.json"  # holds the output path
 for m in ideal hw:hw-models/pcmos-sa1100.json; do
   tag=${m%%:*}

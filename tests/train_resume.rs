@@ -197,6 +197,12 @@ fn bad_settings_exit_2_naming_the_field() {
         ("--masks", "magic", "masks"),
         ("--dropout-at", "hidden7", "hidden7"),
         ("--env", "Walker2d-v5", "Walker2d-v5"),
+        // The table's value kinds (train::flags): each rejects text of another kind.
+        ("--ou", "maybe", "--ou"),
+        ("--center-adv", "yes", "--center-adv"),
+        ("--batch-size", "3.5", "--batch-size"),
+        ("--policy-hidden-sizes", "32,x", "--policy-hidden-sizes"),
+        ("--eval-steps", "200000000", "evaluation.steps"),
     ] {
         let env = if flag == "--env" {
             vec![]

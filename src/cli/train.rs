@@ -1,13 +1,14 @@
 //! `psoc train`: DDPG or TRPO with dropout masks from ideal, hardware or recorded sources.
 //!
 //! Settings come from the defaults (rllab's, docs/design.md §7), then `--config FILE.json`, then
-//! the flags below; every flag maps to one key of `config.json`'s `settings` (shown in
-//! brackets). `--seed 1,2,3` runs one run per seed in `OUT/seed-S/`, `--jobs N` of them at
+//! the setting flags, which are built from the library's table `train::flags::SETTING_FLAGS`
+//! (every key of `config.json`'s `settings` has one; `--help` shows it in brackets). `--seed 1,2,3` runs one run per seed in `OUT/seed-S/`, `--jobs N` of them at
 //! a time; each run is deterministic, so the results do not depend on N.
 
 use crate::error::{Error, Result};
+use crate::train::flags::{FlagValue, SETTING_FLAGS, SettingFlag};
 use crate::train::{self, Reporter, TrainConfig};
-use clap::Args as ClapArgs;
+use clap::{Arg, ArgAction, ArgMatches, Args as ClapArgs, Command, value_parser};
 use serde_json::{Value, json};
 use std::path::PathBuf;
 
@@ -44,223 +45,87 @@ pub struct Args {
     #[arg(long)]
     pub plain: bool,
 
-    /// ddpg | trpo [algo]
-    #[arg(long)]
-    pub algo: Option<String>,
-    /// Hopper-v5 | HalfCheetah-v5 | PointMass [env]
-    #[arg(long)]
-    pub env: Option<String>,
-    /// Seed, or a comma list of seeds (one run each) [seed]
-    #[arg(long, value_name = "S,S,…", value_delimiter = ',')]
-    pub seed: Option<Vec<u64>>,
-    /// Epochs (DDPG: epoch_length steps; TRPO: iterations) [epochs]
-    #[arg(long)]
-    pub epochs: Option<usize>,
-    /// Keep probability of dropout (0, 1] [keep]
-    #[arg(long)]
-    pub keep: Option<f64>,
-    /// none | input | hidden1 | hidden2, comma-separated [dropout_at]
-    #[arg(long)]
-    pub dropout_at: Option<String>,
-    /// ideal | hw:FILE | trace:FILE [masks]
-    #[arg(long)]
-    pub masks: Option<String>,
-    /// fixed | float (default fixed with hw: masks) [host]
-    #[arg(long)]
-    pub host: Option<String>,
-    /// Architecture whose host section runs a fixed-point actor with non-hw masks [hw]
-    #[arg(long, value_name = "FILE")]
-    pub hw: Option<PathBuf>,
-    /// One mask per episode instead of one per step [per_episode_masks]
-    #[arg(long)]
-    pub per_episode_masks: bool,
-    /// Re-quantize the host actor every N DDPG updates (0 = epoch starts) [requantize_every]
-    #[arg(long)]
-    pub requantize_every: Option<usize>,
-    /// Checkpoint every N epochs [checkpoint_every]
-    #[arg(long)]
-    pub checkpoint_every: Option<usize>,
-
-    /// DDPG actor hidden sizes, e.g. 32,32 [ddpg.policy_hidden_sizes]
-    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
-    pub policy_hidden_sizes: Option<Vec<usize>>,
-    /// DDPG critic hidden sizes [ddpg.qf_hidden_sizes]
-    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
-    pub qf_hidden_sizes: Option<Vec<usize>>,
-    /// [ddpg.batch_size]
-    #[arg(long)]
-    pub batch_size: Option<usize>,
-    /// [ddpg.epoch_length]
-    #[arg(long)]
-    pub epoch_length: Option<usize>,
-    /// [ddpg.min_pool_size]
-    #[arg(long)]
-    pub min_pool_size: Option<usize>,
-    /// [ddpg.replay_pool_size]
-    #[arg(long)]
-    pub replay_pool_size: Option<usize>,
-    /// Discount γ of DDPG and TRPO [ddpg.discount, trpo.discount]
-    #[arg(long)]
-    pub discount: Option<f64>,
-    /// [ddpg.soft_target_tau]
-    #[arg(long)]
-    pub soft_target_tau: Option<f64>,
-    /// [ddpg.qf_learning_rate]
-    #[arg(long)]
-    pub qf_learning_rate: Option<f64>,
-    /// [ddpg.policy_learning_rate]
-    #[arg(long)]
-    pub policy_learning_rate: Option<f64>,
-    /// [ddpg.qf_weight_decay]
-    #[arg(long)]
-    pub qf_weight_decay: Option<f64>,
-    /// [ddpg.policy_weight_decay]
-    #[arg(long)]
-    pub policy_weight_decay: Option<f64>,
-    /// [ddpg.n_updates_per_sample]
-    #[arg(long)]
-    pub n_updates_per_sample: Option<usize>,
-    /// [ddpg.scale_reward]
-    #[arg(long)]
-    pub scale_reward: Option<f64>,
-    /// [ddpg.grad_clip_norm]
-    #[arg(long)]
-    pub grad_clip_norm: Option<f64>,
-    /// on | off [ddpg.ou_noise]
-    #[arg(long)]
-    pub ou: Option<String>,
-    /// [ddpg.ou.theta]
-    #[arg(long)]
-    pub ou_theta: Option<f64>,
-    /// [ddpg.ou.sigma]
-    #[arg(long)]
-    pub ou_sigma: Option<f64>,
-    /// [ddpg.ou.mu]
-    #[arg(long)]
-    pub ou_mu: Option<f64>,
-    /// [ddpg.ou.dt]
-    #[arg(long)]
-    pub ou_dt: Option<f64>,
-    /// Evaluation steps per epoch (0 = none) [ddpg.eval_samples]
-    #[arg(long)]
-    pub eval_samples: Option<usize>,
-    /// Evaluate after every k-th epoch (0 = none of these) [evaluation.every]
-    #[arg(long)]
-    pub eval_every: Option<usize>,
-    /// Also evaluate after each of the last m epochs [evaluation.last]
-    #[arg(long)]
-    pub eval_last: Option<usize>,
-    /// Whole episodes per evaluation (0 = until --eval-steps) [evaluation.episodes]
-    #[arg(long)]
-    pub eval_episodes: Option<usize>,
-    /// Whole episodes until at least this many steps per evaluation [evaluation.steps]
-    #[arg(long)]
-    pub eval_steps: Option<usize>,
-
-    /// TRPO mean-network hidden sizes [trpo.hidden_sizes]
-    #[arg(long, value_name = "W,W,…", value_delimiter = ',')]
-    pub trpo_hidden_sizes: Option<Vec<usize>>,
-    /// TRPO steps per iteration [trpo.batch_size]
-    #[arg(long)]
-    pub trpo_batch_size: Option<usize>,
-    /// GAE λ [trpo.gae_lambda]
-    #[arg(long)]
-    pub gae_lambda: Option<f64>,
-    /// Max mean KL δ [trpo.step_size]
-    #[arg(long)]
-    pub step_size: Option<f64>,
-    /// [trpo.cg_iters]
-    #[arg(long)]
-    pub cg_iters: Option<usize>,
-    /// CG damping [trpo.reg_coeff]
-    #[arg(long)]
-    pub reg_coeff: Option<f64>,
-    /// [trpo.backtrack_ratio]
-    #[arg(long)]
-    pub backtrack_ratio: Option<f64>,
-    /// [trpo.max_backtracks]
-    #[arg(long)]
-    pub max_backtracks: Option<usize>,
-    /// [trpo.init_std]
-    #[arg(long)]
-    pub init_std: Option<f64>,
-    /// true | false [trpo.center_adv]
-    #[arg(long)]
-    pub center_adv: Option<bool>,
+    /// Every setting's flag (`train::flags::SETTING_FLAGS`).
+    #[command(flatten)]
+    pub settings: SettingArgs,
 }
 
-fn overrides(a: &Args) -> Result<Vec<(&'static str, Value)>> {
-    let mut o: Vec<(&'static str, Value)> = Vec::new();
-    macro_rules! put {
-        ($field:expr, $key:expr) => {
-            if let Some(v) = &$field {
-                o.push(($key, json!(v)));
+/// The values of the setting flags given, as (settings key, JSON value) overrides, and the
+/// seeds of `--seed S,S,…` (one run each).
+#[derive(Debug, Clone, Default)]
+pub struct SettingArgs {
+    pub overrides: Vec<(&'static str, Value)>,
+    pub seeds: Option<Vec<u64>>,
+}
+
+/// The clap argument of one row of the table.
+fn setting_arg(s: &SettingFlag) -> Arg {
+    let a = Arg::new(s.flag)
+        .long(s.flag)
+        .help(format!("{} [{}]", s.help, s.keys.join(", ")));
+    match s.value {
+        FlagValue::Text => a.value_name("TEXT").value_parser(value_parser!(String)),
+        FlagValue::Path => a.value_name("FILE").value_parser(value_parser!(PathBuf)),
+        FlagValue::Count => a.value_name("N").value_parser(value_parser!(u64)),
+        FlagValue::Number => a.value_name("X").value_parser(value_parser!(f64)),
+        FlagValue::Switch => a.action(ArgAction::SetTrue),
+        FlagValue::Bool => a.value_parser(value_parser!(bool)),
+        FlagValue::OnOff => a.value_parser(["on", "off"]),
+        FlagValue::Widths => a
+            .value_name("W,W,…")
+            .value_delimiter(',')
+            .action(ArgAction::Append)
+            .value_parser(value_parser!(u64)),
+        FlagValue::Seeds => a
+            .value_name("S,S,…")
+            .value_delimiter(',')
+            .action(ArgAction::Append)
+            .value_parser(value_parser!(u64)),
+    }
+}
+
+impl clap::FromArgMatches for SettingArgs {
+    fn from_arg_matches(m: &ArgMatches) -> std::result::Result<Self, clap::Error> {
+        let mut out = SettingArgs::default();
+        for s in SETTING_FLAGS {
+            let id = s.flag;
+            let v = match s.value {
+                FlagValue::Text => m.get_one::<String>(id).map(|v| json!(v)),
+                FlagValue::Path => m.get_one::<PathBuf>(id).map(|v| json!(v)),
+                FlagValue::Count => m.get_one::<u64>(id).map(|v| json!(v)),
+                FlagValue::Number => m.get_one::<f64>(id).map(|v| json!(v)),
+                FlagValue::Switch => m.get_flag(id).then(|| json!(true)),
+                FlagValue::Bool => m.get_one::<bool>(id).map(|v| json!(v)),
+                FlagValue::OnOff => m.get_one::<String>(id).map(|v| json!(v == "on")),
+                FlagValue::Widths => m
+                    .get_many::<u64>(id)
+                    .map(|v| json!(v.copied().collect::<Vec<u64>>())),
+                FlagValue::Seeds => {
+                    out.seeds = m.get_many::<u64>(id).map(|v| v.copied().collect());
+                    None
+                }
+            };
+            if let Some(v) = v {
+                out.overrides.extend(s.keys.iter().map(|k| (*k, v.clone())));
             }
-        };
+        }
+        Ok(out)
     }
-    put!(a.algo, "algo");
-    put!(a.env, "env");
-    put!(a.epochs, "epochs");
-    put!(a.keep, "keep");
-    put!(a.dropout_at, "dropout_at");
-    put!(a.masks, "masks");
-    put!(a.host, "host");
-    put!(a.hw, "hw");
-    if a.per_episode_masks {
-        o.push(("per_episode_masks", json!(true)));
+
+    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> std::result::Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
     }
-    put!(a.requantize_every, "requantize_every");
-    put!(a.checkpoint_every, "checkpoint_every");
-    if let Some(s) = &a.policy_hidden_sizes {
-        o.push(("ddpg.policy_hidden_sizes", json!(s)));
+}
+
+impl clap::Args for SettingArgs {
+    fn augment_args(cmd: Command) -> Command {
+        cmd.args(SETTING_FLAGS.iter().map(setting_arg))
     }
-    if let Some(s) = &a.qf_hidden_sizes {
-        o.push(("ddpg.qf_hidden_sizes", json!(s)));
+
+    fn augment_args_for_update(cmd: Command) -> Command {
+        Self::augment_args(cmd)
     }
-    put!(a.batch_size, "ddpg.batch_size");
-    put!(a.epoch_length, "ddpg.epoch_length");
-    put!(a.min_pool_size, "ddpg.min_pool_size");
-    put!(a.replay_pool_size, "ddpg.replay_pool_size");
-    put!(a.discount, "ddpg.discount");
-    put!(a.discount, "trpo.discount");
-    put!(a.soft_target_tau, "ddpg.soft_target_tau");
-    put!(a.qf_learning_rate, "ddpg.qf_learning_rate");
-    put!(a.policy_learning_rate, "ddpg.policy_learning_rate");
-    put!(a.qf_weight_decay, "ddpg.qf_weight_decay");
-    put!(a.policy_weight_decay, "ddpg.policy_weight_decay");
-    put!(a.n_updates_per_sample, "ddpg.n_updates_per_sample");
-    put!(a.scale_reward, "ddpg.scale_reward");
-    put!(a.grad_clip_norm, "ddpg.grad_clip_norm");
-    if let Some(s) = &a.ou {
-        let on = match s.as_str() {
-            "on" => true,
-            "off" => false,
-            _ => return Err(Error::bad_input(format!("--ou `{s}`: valid: on, off"))),
-        };
-        o.push(("ddpg.ou_noise", json!(on)));
-    }
-    put!(a.ou_theta, "ddpg.ou.theta");
-    put!(a.ou_sigma, "ddpg.ou.sigma");
-    put!(a.ou_mu, "ddpg.ou.mu");
-    put!(a.ou_dt, "ddpg.ou.dt");
-    put!(a.eval_samples, "ddpg.eval_samples");
-    put!(a.eval_every, "evaluation.every");
-    put!(a.eval_last, "evaluation.last");
-    put!(a.eval_episodes, "evaluation.episodes");
-    put!(a.eval_steps, "evaluation.steps");
-    if let Some(s) = &a.trpo_hidden_sizes {
-        o.push(("trpo.hidden_sizes", json!(s)));
-    }
-    put!(a.trpo_batch_size, "trpo.batch_size");
-    put!(a.gae_lambda, "trpo.gae_lambda");
-    put!(a.step_size, "trpo.step_size");
-    put!(a.cg_iters, "trpo.cg_iters");
-    put!(a.reg_coeff, "trpo.reg_coeff");
-    put!(a.backtrack_ratio, "trpo.backtrack_ratio");
-    put!(a.max_backtracks, "trpo.max_backtracks");
-    put!(a.init_std, "trpo.init_std");
-    put!(a.center_adv, "trpo.center_adv");
-    Ok(o)
 }
 
 pub fn run(a: &Args) -> Result<()> {
@@ -300,8 +165,8 @@ pub fn run(a: &Args) -> Result<()> {
         )),
         None => None,
     };
-    let ov = overrides(a)?;
-    let seed_list = match &a.seed {
+    let ov = a.settings.overrides.clone();
+    let seed_list = match &a.settings.seeds {
         Some(s) => s.clone(),
         None => vec![TrainConfig::resolve(text.as_ref().map(|(t, n)| (t.as_str(), n.as_str())), &ov)?.seed],
     };

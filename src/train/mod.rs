@@ -5,6 +5,7 @@
 //!   checkpoints), exact resume, divergence stop, parallel seeds;
 //! * [`epoch_ddpg`], [`epoch_trpo`]: one epoch (iteration) of each algorithm;
 //! * [`columns`]: the schemas of `progress.csv`;
+//! * [`flags`]: the command-line flag of every setting, one table the CLI builds its flags from;
 //! * [`folders`]: the run folders of a multi-seed run or a comparison;
 //! * [`reporter`]: the progress bar or lines a run shows its user;
 //! * [`acting`]: the acting path (mask source, fixed-point or float actor, ledger);
@@ -23,6 +24,7 @@ pub mod columns;
 pub mod config;
 pub mod epoch_ddpg;
 pub mod epoch_trpo;
+pub mod flags;
 pub mod folders;
 pub mod hostlog;
 pub mod progress;
