@@ -4,7 +4,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use psoc::chip::factory::build_bank;
-use psoc::hw::{EvalMode, GenKind, HwModel, LfsrParams};
+use psoc::hw::{EvalMode, Generator, HwModel, LfsrGen, LfsrParams};
 use psoc::rng::bernoulli::{BernoulliWords, UniformWords};
 use rand::{RngExt, SeedableRng};
 use std::hint::black_box;
@@ -50,7 +50,7 @@ fn bernoulli_words(c: &mut Criterion) {
 /// mode and, optionally, every non-ideality on.
 fn pcmos_model(mode: EvalMode, nonideal: bool) -> HwModel {
     let mut m = HwModel::default_model();
-    let p = m.mask_generator.pcmos.as_mut().unwrap();
+    let p = m.mask_generator.pcmos_mut().unwrap();
     p.eval_mode = mode;
     if nonideal {
         p.nonideal.temporal_correlation = true;
@@ -96,14 +96,16 @@ fn lane_banks(c: &mut Criterion) {
     });
     g.throughput(Throughput::Elements((WORDS * 64) as u64));
     let mut lfsr = HwModel::default_model();
-    lfsr.mask_generator.kind = GenKind::Lfsr;
-    lfsr.mask_generator.pcmos = None;
-    lfsr.mask_generator.lfsr = Some(LfsrParams {
-        width_bits: 32,
-        compare_bits: 16,
-        energy_per_step_j: 1e-12,
-        comparator_energy_j: 1e-12,
-        seed: 1,
+    let coproc = lfsr.mask_generator.coproc().unwrap().clone();
+    lfsr.mask_generator = Generator::Lfsr(LfsrGen {
+        coproc,
+        lfsr: LfsrParams {
+            width_bits: 32,
+            compare_bits: 16,
+            energy_per_step_j: 1e-12,
+            comparator_energy_j: 1e-12,
+            seed: 1,
+        },
     });
     let mut bank = build_bank(&lfsr, Some(0.8), 1).unwrap();
     g.bench_function("lfsr32_k16_p0.8", |b| {

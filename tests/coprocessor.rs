@@ -68,7 +68,7 @@ impl LaneBank for PatternBank {
 }
 
 fn soc_with_pattern(model: &HwModel) -> Soc {
-    let lanes = model.mask_generator.lanes.unwrap() as usize;
+    let lanes = model.mask_generator.coproc().unwrap().lanes as usize;
     let op = psoc::chip::factory::operating_point(model, None).unwrap();
     let prices = CoprocPrices::from_model(model, Some(&op)).unwrap();
     Soc::with_bank(model, Box::new(PatternBank { lanes, next_bit: 0 }), prices, op.p).unwrap()
@@ -368,7 +368,7 @@ fn energies_are_priced_from_the_file() {
     psoc::epp::synthetic::drive_demand(&mut soc, 100_000, 0.5, 32).unwrap();
     let led = soc.ledger();
     let p = soc.coprocessor().unwrap().prices().clone();
-    let pc = m.mask_generator.pcmos.as_ref().unwrap();
+    let pc = m.mask_generator.pcmos().unwrap();
     let vdd = psoc::physics::vdd_for_p(0.8, 0.4);
     let rel = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
     assert!(rel(p.switch_energy_j, pc.capacitance_f * vdd * vdd));
@@ -519,17 +519,25 @@ fn same_seed_same_bits_and_ledger() {
 
 #[test]
 fn a_missing_energy_number_is_an_error() {
-    let mut m = model_with(&[]);
-    m.mask_generator.fifo_read_energy_j = None;
+    // A model without one cannot be built: the file is refused when it loads.
+    for key in ["fifo_read_energy_j", "leakage_power_w"] {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/hw-models/pcmos-sa1100.json"
+        ))
+        .unwrap();
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        v["mask_generator"].as_object_mut().unwrap().remove(key);
+        let e = HwModel::from_json_str(&v.to_string(), "test model").unwrap_err();
+        assert!(
+            e.message.contains(&format!("mask_generator.{key}")) && e.message.contains("required"),
+            "{e}"
+        );
+    }
+    // A derived price that is not a finite energy (an operating point changed in code) is an
+    // error when the table is built.
+    let m = model_with(&[]);
     let op = psoc::chip::factory::operating_point(&m, None).unwrap();
-    let e = CoprocPrices::from_model(&m, Some(&op)).unwrap_err();
-    assert!(e.message.contains("fifo_read_energy_j"), "{e}");
-    let mut m = model_with(&[]);
-    m.mask_generator.leakage_power_w = None;
-    assert!(CoprocPrices::from_model(&m, Some(&op)).is_err());
-    let mut m = model_with(&[]);
-    m.mask_generator.pcmos.as_mut().unwrap().latch_energy_j = f64::NAN;
-    let op = psoc::chip::factory::operating_point(&model_with(&[]), None).unwrap();
     let mut op2 = op.clone();
     op2.latch_energy_j = f64::NAN;
     assert!(CoprocPrices::from_model(&m, Some(&op2)).is_err());

@@ -127,7 +127,7 @@ fn false_failure_rate_matches_alpha() {
 fn model_with(tweak: impl Fn(&mut psoc::hw::PcmosParams)) -> HwModel {
     let mut m = HwModel::load(std::path::Path::new("hw-models/pcmos-sa1100-nonideal.json")).unwrap();
     {
-        let pc = m.mask_generator.pcmos.as_mut().unwrap();
+        let pc = m.mask_generator.pcmos_mut().unwrap();
         pc.nonideal.temporal_correlation = false;
         pc.nonideal.common_mode_fraction = 0.0;
         pc.nonideal.offset_sigma_v = 0.0;
@@ -220,8 +220,7 @@ fn wrong_supply_voltage_is_caught_by_the_binomial_test() {
     // The regulator delivers 2 % less than the Vdd that p = 0.8 needs: p ≈ 0.7926.
     let m = model_with(|pc| {
         let vdd = psoc::physics::vdd_for_p(0.8, pc.sigma_v());
-        pc.target_p = None;
-        pc.vdd_v = Some(0.98 * vdd);
+        pc.operating_point = psoc::hw::OperatingPointSpec::Vdd(0.98 * vdd);
     });
     let r = hw_report(&m, 7);
     assert_eq!(verdict(&r, "binomial"), Verdict::Fail, "{}", r.render_text());

@@ -6,7 +6,10 @@ use psoc::chip::bank::{LaneBank, LaneEvents};
 use psoc::chip::factory::{build_bank, nominal_p_one, operating_point};
 use psoc::chip::pcmos::PcmosBank;
 use psoc::chip::switch::{OperatingPoint, lane_offsets_v, lane_p};
-use psoc::hw::{EvalMode, GenKind, HwModel, LfsrParams, NoiseModel, PcmosParams, SwitchFunction};
+use psoc::hw::{
+    EvalMode, Generator, HwModel, LfsrGen, LfsrParams, NoiseSource, OperatingPointSpec, PcmosParams,
+    SwitchFunction,
+};
 use psoc::physics::{p_for_vdd, phi, phi_inv, thermal_sigma_v, vdd_for_p};
 use psoc::rng::bernoulli::BernoulliWords;
 use statrs::distribution::{Binomial, ChiSquared, ContinuousCDF, DiscreteCDF};
@@ -17,20 +20,16 @@ use statrs::distribution::{Binomial, ChiSquared, ContinuousCDF, DiscreteCDF};
 /// no non-ideality, eval_mode auto), then edited by `f`.
 fn model(f: impl FnOnce(&mut PcmosParams)) -> HwModel {
     let mut m = HwModel::default_model();
-    m.mask_generator.lanes = Some(32);
-    m.mask_generator.clock_hz = Some(5e7);
-    let p = m.mask_generator.pcmos.as_mut().unwrap();
+    let c = m.mask_generator.coproc_mut().unwrap();
+    c.lanes = 32;
+    c.clock_hz = 5e7;
+    let p = m.mask_generator.pcmos_mut().unwrap();
     p.capacitance_f = 1e-14;
     p.noise = psoc::hw::NoiseParams {
-        model: NoiseModel::Rms,
-        rms_v: Some(0.4),
-        gain: None,
-        resistance_ohm: None,
-        temperature_k: None,
+        source: NoiseSource::Rms { rms_v: 0.4 },
         bandwidth_hz: 5e8,
     };
-    p.vdd_v = None;
-    p.target_p = Some(0.8);
+    p.operating_point = OperatingPointSpec::TargetP(0.8);
     p.vdd_max_v = 2.5;
     p.latch_energy_j = 3e-14;
     p.noise_source_power_w = 1e-5;
@@ -50,7 +49,7 @@ fn model(f: impl FnOnce(&mut PcmosParams)) -> HwModel {
 }
 
 fn pcmos(m: &HwModel) -> &PcmosParams {
-    m.mask_generator.pcmos.as_ref().unwrap()
+    m.mask_generator.pcmos().unwrap()
 }
 
 /// A PCMOS bank of `lanes` lanes built directly (any lane count), at the model's own p.
@@ -147,14 +146,13 @@ fn thermal_sigma_and_temperature() {
     assert!((s300 - 0.150_176_234_521_311_65).abs() < 1e-15, "{s300}");
     let thermal = |t: f64| {
         model(|p| {
-            p.noise.model = NoiseModel::Thermal;
-            p.noise.rms_v = None;
-            p.noise.gain = Some(165.0);
-            p.noise.resistance_ohm = Some(1e5);
-            p.noise.temperature_k = Some(t);
+            p.noise.source = NoiseSource::Thermal {
+                gain: 165.0,
+                resistance_ohm: 1e5,
+                temperature_k: t,
+            };
             p.noise.bandwidth_hz = 5e8;
-            p.target_p = None;
-            p.vdd_v = Some(0.25);
+            p.operating_point = OperatingPointSpec::Vdd(0.25);
         })
     };
     let (cold, hot) = (thermal(300.0), thermal(350.0));
@@ -188,7 +186,7 @@ fn keep_p_override_and_its_limits() {
     assert!(operating_point(&zero, None).is_ok());
     // The software baseline has no lanes.
     let mut sw = model(|_| {});
-    sw.mask_generator.kind = GenKind::Software;
+    sw.mask_generator = Generator::Software;
     assert!(build_bank(&sw, None, 1).is_err());
 }
 
@@ -197,7 +195,7 @@ fn fast_mode_with_a_nonideality_is_an_error() {
     // hw validation rejects this combination in files; the bank must reject it too when
     // handed unvalidated parameters.
     let mut m = model(|_| {});
-    let p = m.mask_generator.pcmos.as_mut().unwrap();
+    let p = m.mask_generator.pcmos_mut().unwrap();
     p.eval_mode = EvalMode::Fast;
     p.nonideal.temporal_correlation = true;
     assert!(m.validate().is_err());
@@ -214,15 +212,14 @@ fn fast_mode_with_a_nonideality_is_an_error() {
     // A p fast mode cannot represent (within 2⁻¹⁷ of 1): auto falls back to exact, an
     // explicit fast is an error.
     let near_one = model(|p| {
-        p.target_p = None;
-        p.vdd_v = Some(2.5); // with σ = 0.25 V: Vdd/(2σ) = 5, p = Φ(5) = 1 − 2.9e-7
-        p.noise.rms_v = Some(0.25);
+        p.operating_point = OperatingPointSpec::Vdd(2.5); // with σ = 0.25 V: Vdd/(2σ) = 5, p = Φ(5) = 1 − 2.9e-7
+        p.noise.source = NoiseSource::Rms { rms_v: 0.25 };
     });
     let op = operating_point(&near_one, None).unwrap();
     assert!(1.0 - op.p < 2f64.powi(-17), "p = {}", op.p);
     assert!(PcmosBank::new(pcmos(&near_one), 32, &op, 1).unwrap().is_exact());
     let mut fast = near_one.clone();
-    fast.mask_generator.pcmos.as_mut().unwrap().eval_mode = EvalMode::Fast;
+    fast.mask_generator.pcmos_mut().unwrap().eval_mode = EvalMode::Fast;
     assert!(PcmosBank::new(pcmos(&fast), 32, &op, 1).is_err());
 }
 
@@ -329,7 +326,7 @@ fn temporal_correlation_of_noise_and_bits_matches_ar1() {
         p.nonideal.temporal_correlation = true;
         p.eval_mode = EvalMode::Exact;
     });
-    m.mask_generator.clock_hz = Some(1e8);
+    m.mask_generator.coproc_mut().unwrap().clock_hz = 1e8;
     let op = operating_point(&m, None).unwrap();
     let rho = (-2.0 * std::f64::consts::PI * 0.1f64).exp();
     assert!((op.rho - rho).abs() < 1e-12);
@@ -509,14 +506,16 @@ fn check_events(bank: &mut dyn LaneBank, compare_bits: u64) {
 
 fn lfsr_model(width_bits: u32, compare_bits: u32) -> HwModel {
     let mut m = model(|_| {});
-    m.mask_generator.kind = GenKind::Lfsr;
-    m.mask_generator.pcmos = None;
-    m.mask_generator.lfsr = Some(LfsrParams {
-        width_bits,
-        compare_bits,
-        energy_per_step_j: 1e-12,
-        comparator_energy_j: 1e-13,
-        seed: 0xACE1,
+    let coproc = m.mask_generator.coproc().unwrap().clone();
+    m.mask_generator = Generator::Lfsr(LfsrGen {
+        coproc,
+        lfsr: LfsrParams {
+            width_bits,
+            compare_bits,
+            energy_per_step_j: 1e-12,
+            comparator_energy_j: 1e-13,
+            seed: 0xACE1,
+        },
     });
     m.validate().unwrap();
     m
@@ -536,8 +535,9 @@ fn lane_event_counts_are_exact() {
     });
     check_events(&mut pcmos_bank(&ni, 24, 62), 0);
     let mut m = lfsr_model(32, 12);
-    m.mask_generator.lanes = Some(24);
-    m.bus.as_mut().unwrap().width_bits = 8;
+    let c = m.mask_generator.coproc_mut().unwrap();
+    c.lanes = 24;
+    c.bus.width_bits = 8;
     let mut bank = build_bank(&m, Some(0.7), 3).unwrap();
     check_events(bank.as_mut(), 12);
 }

@@ -34,18 +34,18 @@
 //! # Energy
 //!
 //! Every event is priced from the hardware file into [`Ledger`] entries ([`CoprocPrices`]);
-//! a missing energy number is an error at construction, never a zero. The host's own cycles
+//! a missing energy number is an error when the file loads, never a zero. The host's own cycles
 //! are priced at `host.energy_per_cycle_j` (compute, bus wait) and
 //! `host.stall_energy_per_cycle_j` (stall).
 
 use super::bitring::{copy_bits, get_bits};
 use super::clock::{ClockRatio, gcd};
-use super::prices::{CoprocPrices, LaneKind, required};
+use super::prices::{CoprocPrices, LaneKind};
 use crate::chip::bank::LaneBank;
 use crate::chip::ledger::{Entry, Ledger};
 use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{HwModel, OperatingPointSpec};
 use serde::Serialize;
 
 /// Keep probability used when neither the command line nor the hardware file fixes one
@@ -64,18 +64,13 @@ pub fn resolve_keep_p(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
         crate::hw::check_keep_for(&model.mask_generator, "--keep", p).map_err(Error::into_unservable)?;
         return Ok(p);
     }
-    if let (GenKind::Pcmos, Some(pc)) = (model.mask_generator.kind, &model.mask_generator.pcmos) {
-        return Ok(match (pc.target_p, pc.vdd_v) {
-            (Some(p), _) => p,
-            (None, Some(v)) => crate::physics::p_for_vdd(v, pc.sigma_v()),
-            (None, None) => {
-                return Err(Error::bad_input(
-                    "fields `mask_generator.pcmos.vdd_v` / `target_p`: one of them is required",
-                ));
-            }
-        });
-    }
-    Ok(DEFAULT_KEEP_P)
+    Ok(match model.mask_generator.pcmos() {
+        Some(pc) => match pc.operating_point {
+            OperatingPointSpec::TargetP(p) => p,
+            OperatingPointSpec::Vdd(v) => crate::physics::p_for_vdd(v, pc.sigma_v()),
+        },
+        None => DEFAULT_KEEP_P,
+    })
 }
 
 /// Counters of one run of the bit supply (software or coprocessor).
@@ -162,38 +157,29 @@ impl Coprocessor {
     /// A coprocessor of `model`'s shape (lanes, clock, FIFO, bus) around `bank`, priced by
     /// `prices`. The bank must have `mask_generator.lanes` lanes.
     pub fn new(model: &HwModel, bank: Box<dyn LaneBank>, prices: CoprocPrices) -> Result<Self> {
-        let g = &model.mask_generator;
-        let bus = model
-            .bus
-            .as_ref()
-            .ok_or_else(|| Error::bad_input("field `bus`: required by the coprocessor model"))?;
-        let lanes = required(g.lanes, "mask_generator.lanes")? as u64;
+        let c = model.mask_generator.coproc().ok_or_else(|| {
+            Error::bad_input("field `mask_generator.kind`: `software` has no coprocessor to model")
+        })?;
+        let bus = &c.bus;
+        // Lanes and bus width are valid (the model was checked when it loaded): L divides W
+        // or is a multiple of it.
+        let lanes = u64::from(c.lanes);
         if bank.lanes() as u64 != lanes {
             return Err(Error::internal(format!(
                 "lane bank has {} lanes, mask_generator.lanes is {lanes}",
                 bank.lanes()
             )));
         }
-        let word_bits = bus.width_bits as u64;
-        if lanes == 0 || !(word_bits.is_multiple_of(lanes) || lanes.is_multiple_of(word_bits)) {
-            return Err(Error::out_of_range(
-                "mask_generator.lanes",
-                lanes,
-                &format!("a divisor or multiple of bus.width_bits = {word_bits}"),
-            ));
-        }
-        let depth_words = required(g.fifo_depth_words, "mask_generator.fifo_depth_words")? as u64;
+        let word_bits = u64::from(bus.width_bits);
+        let depth_words = u64::from(c.fifo_depth_words);
         let words_per_cycle = (lanes / word_bits).max(1);
         if depth_words < words_per_cycle {
             return Err(Error::bad_input(format!(
                 "field `mask_generator.fifo_depth_words`: value {depth_words} is below the {words_per_cycle} words one cycle of {lanes} lanes completes; valid: ≥ {words_per_cycle}"
             )));
         }
-        let ratio = ClockRatio::new(
-            required(g.clock_hz, "mask_generator.clock_hz")?,
-            model.host.clock_hz,
-        )?;
-        let gating = required(g.clock_gating, "mask_generator.clock_gating")?;
+        let ratio = ClockRatio::new(c.clock_hz, model.host.clock_hz)?;
+        let gating = c.clock_gating;
         // Look-ahead: whole cycles in whole words; lcm(L, 64) bits is the smallest such batch.
         let l = lanes as usize;
         let unit_bits = l / gcd(l as u128, 64) as usize * 64;

@@ -9,7 +9,7 @@ use crate::chip::lfsr::LfsrBank;
 use crate::chip::pcmos::PcmosBank;
 use crate::chip::switch::OperatingPoint;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{Generator, HwModel};
 
 /// Keep probability of LFSR lanes when none is asked for: the comparator's threshold
 /// register at its reset value, ½ (an LFSR architecture has no intrinsic p).
@@ -27,26 +27,25 @@ pub const LFSR_DEFAULT_KEEP_P: f64 = 0.5;
 ///   `seed` steps (so run seed 0 is the register's reset state).
 /// - `software`: an error (the host makes its own bits; there are no lanes).
 pub fn build_bank(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Box<dyn LaneBank>> {
-    let g = &model.mask_generator;
-    match g.kind {
-        GenKind::Software => Err(software_error(model)),
-        GenKind::Pcmos => {
-            let params = g
-                .pcmos
-                .as_ref()
-                .ok_or_else(|| Error::bad_input("field `mask_generator.pcmos`: required for kind `pcmos`"))?;
+    match &model.mask_generator {
+        Generator::Software => Err(software_error(model)),
+        Generator::Pcmos(g) => {
             let op = operating_point(model, keep_p)?;
-            let lanes = lane_count(model)?;
-            Ok(Box::new(PcmosBank::new(params, lanes, &op, seed)?))
+            Ok(Box::new(PcmosBank::new(
+                &g.pcmos,
+                g.coproc.lanes as usize,
+                &op,
+                seed,
+            )?))
         }
-        GenKind::Lfsr => {
-            let params = g
-                .lfsr
-                .as_ref()
-                .ok_or_else(|| Error::bad_input("field `mask_generator.lfsr`: required for kind `lfsr`"))?;
-            let lanes = lane_count(model)?;
+        Generator::Lfsr(g) => {
             let p = keep_p.unwrap_or(LFSR_DEFAULT_KEEP_P);
-            Ok(Box::new(LfsrBank::new(params, lanes, p, seed)?))
+            Ok(Box::new(LfsrBank::new(
+                &g.lfsr,
+                g.coproc.lanes as usize,
+                p,
+                seed,
+            )?))
         }
     }
 }
@@ -56,20 +55,17 @@ pub fn build_bank(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Box
 /// `keep_p` the regulator cannot reach, and for a `keep_p` asked of switches whose correct
 /// value is 0.
 pub fn operating_point(model: &HwModel, keep_p: Option<f64>) -> Result<OperatingPoint> {
-    let g = &model.mask_generator;
-    let params = match (g.kind, g.pcmos.as_ref()) {
-        (GenKind::Pcmos, Some(p)) => p,
-        (GenKind::Software, _) => return Err(software_error(model)),
-        _ => {
+    let g = match &model.mask_generator {
+        Generator::Pcmos(g) => g,
+        Generator::Software => return Err(software_error(model)),
+        Generator::Lfsr(_) => {
             return Err(Error::bad_input(format!(
                 "architecture `{}`: mask_generator kind is not `pcmos`, so it has no PCMOS operating point",
                 model.name
             )));
         }
     };
-    let clock_hz = g
-        .clock_hz
-        .ok_or_else(|| Error::bad_input("field `mask_generator.clock_hz`: required for kind `pcmos`"))?;
+    let (params, clock_hz) = (&g.pcmos, g.coproc.clock_hz);
     match keep_p {
         None => OperatingPoint::new(params, clock_hz),
         Some(p) => {
@@ -89,18 +85,13 @@ pub fn operating_point(model: &HwModel, keep_p: Option<f64>) -> Result<Operating
 /// The probability that a bit of `model`'s bank is 1 (for PCMOS at zero threshold offset,
 /// for LFSR after quantization to 2^-compare_bits), at `keep_p` as [`build_bank`] takes it.
 pub fn nominal_p_one(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
-    let g = &model.mask_generator;
-    match g.kind {
-        GenKind::Software => Err(software_error(model)),
-        GenKind::Pcmos => Ok(operating_point(model, keep_p)?.p_one()),
-        GenKind::Lfsr => {
-            let params = g
-                .lfsr
-                .as_ref()
-                .ok_or_else(|| Error::bad_input("field `mask_generator.lfsr`: required for kind `lfsr`"))?;
-            let threshold =
-                crate::chip::lfsr::threshold(keep_p.unwrap_or(LFSR_DEFAULT_KEEP_P), params.compare_bits)?;
-            Ok(threshold as f64 / (1u64 << params.compare_bits) as f64)
+    match &model.mask_generator {
+        Generator::Software => Err(software_error(model)),
+        Generator::Pcmos(_) => Ok(operating_point(model, keep_p)?.p_one()),
+        Generator::Lfsr(g) => {
+            let k = g.lfsr.compare_bits;
+            let threshold = crate::chip::lfsr::threshold(keep_p.unwrap_or(LFSR_DEFAULT_KEEP_P), k)?;
+            Ok(threshold as f64 / (1u64 << k) as f64)
         }
     }
 }
@@ -110,18 +101,4 @@ fn software_error(model: &HwModel) -> Error {
         "architecture `{}`: mask_generator kind `software` has no lanes (the host makes its own bits)",
         model.name
     ))
-}
-
-fn lane_count(model: &HwModel) -> Result<usize> {
-    match model.mask_generator.lanes {
-        Some(l) if (1..=crate::hw::MAX_LANES).contains(&l) => Ok(l as usize),
-        Some(l) => Err(Error::out_of_range(
-            "mask_generator.lanes",
-            l,
-            &format!("[1, {}]", crate::hw::MAX_LANES),
-        )),
-        None => Err(Error::bad_input(
-            "field `mask_generator.lanes`: required for a coprocessor",
-        )),
-    }
 }

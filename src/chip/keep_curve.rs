@@ -54,7 +54,7 @@ pub fn keep_curve(model: &HwModel, origin: &str, grid: &[f64]) -> Result<Vec<Kee
     for &p in grid {
         let kp = match super::resolved::resolve(model, Some(p)) {
             Ok(r) => {
-                let (lane, delivered) = match (&r.generator, model.mask_generator.kind) {
+                let (lane, delivered) = match (&r.generator, model.mask_generator.kind()) {
                     (_, GenKind::Software) => (None, Some(r.host.software_rng_energy_per_bit_j)),
                     (Some(g), _) => (
                         Some(g.energy_per_bit.lane_total_j),
@@ -64,7 +64,7 @@ pub fn keep_curve(model: &HwModel, origin: &str, grid: &[f64]) -> Result<Vec<Kee
                 };
                 KeepPoint {
                     architecture: model.name.clone(),
-                    kind: model.mask_generator.kind,
+                    kind: model.mask_generator.kind(),
                     keep_p: p,
                     servable: true,
                     reason: None,
@@ -79,7 +79,7 @@ pub fn keep_curve(model: &HwModel, origin: &str, grid: &[f64]) -> Result<Vec<Kee
             }
             Err(e) if e.kind == ErrorKind::Unservable => KeepPoint {
                 architecture: model.name.clone(),
-                kind: model.mask_generator.kind,
+                kind: model.mask_generator.kind(),
                 keep_p: p,
                 servable: false,
                 reason: Some(e.message.replace(&format!("{origin}: "), "")),

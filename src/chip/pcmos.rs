@@ -324,7 +324,7 @@ mod tests {
             }
         }
         let mut m = crate::hw::HwModel::default_model();
-        let p = m.mask_generator.pcmos.as_mut().unwrap();
+        let p = m.mask_generator.pcmos_mut().unwrap();
         p.nonideal.temporal_correlation = true;
         p.nonideal.common_mode_fraction = 0.2;
         p.nonideal.offset_sigma_v = 0.03;

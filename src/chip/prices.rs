@@ -1,12 +1,14 @@
 //! The price of every coprocessor event, from the hardware file and the switch's operating
 //! point: the energy table [`CoprocPrices`] that the coprocessor charges its [`Ledger`]
-//! entries from. A missing energy number is an error when the table is built, never a zero.
+//! entries from. No energy number can be missing (the typed model has each one its kind
+//! needs, checked when the file loaded), so none is ever taken as zero; the prices derived
+//! here (per cycle, from the operating point) are checked to be finite energies ≥ 0.
 //!
 //! [`Ledger`]: super::ledger::Ledger
 
 use crate::chip::switch::OperatingPoint;
 use crate::error::{Error, Result};
-use crate::hw::{Activity, GenKind, HwModel};
+use crate::hw::{Activity, CoprocParams, Generator, HwModel};
 use serde::Serialize;
 
 /// What kind of lanes the prices are for.
@@ -48,14 +50,6 @@ pub struct CoprocPrices {
     pub leakage_energy_per_cycle_j: f64,
 }
 
-pub(super) fn required<T: Copy>(v: Option<T>, path: &str) -> Result<T> {
-    v.ok_or_else(|| {
-        Error::bad_input(format!(
-            "field `{path}`: required by the coprocessor model (a missing energy number is never taken as zero)"
-        ))
-    })
-}
-
 pub(super) fn checked_energy(path: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
@@ -66,43 +60,15 @@ pub(super) fn checked_energy(path: &str, v: f64) -> Result<f64> {
 
 impl CoprocPrices {
     /// Prices of `model`'s coprocessor; `op` is the PCMOS operating point (required for
-    /// kind `pcmos`, ignored for LFSR lanes). Errors for kind `software` and for any missing
-    /// number.
+    /// kind `pcmos`, ignored for LFSR lanes). Errors for kind `software`, and for a derived
+    /// price that is not a finite energy ≥ 0 (an operating point or a model changed in code).
     pub fn from_model(model: &HwModel, op: Option<&OperatingPoint>) -> Result<CoprocPrices> {
-        let g = &model.mask_generator;
-        let bus = model
-            .bus
-            .as_ref()
-            .ok_or_else(|| Error::bad_input("field `bus`: required by the coprocessor model"))?;
-        let f_c = required(g.clock_hz, "mask_generator.clock_hz")?;
-        let leak = required(g.leakage_power_w, "mask_generator.leakage_power_w")?;
-        let mut p = CoprocPrices {
-            kind: LaneKind::Pcmos,
-            switch_energy_j: 0.0,
-            static_activity: false,
-            latch_energy_j: 0.0,
-            noise_source_energy_per_cycle_j: 0.0,
-            lfsr_step_energy_j: 0.0,
-            lfsr_steps_per_bit: 0,
-            comparator_energy_j: 0.0,
-            fifo_write_energy_j: checked_energy(
-                "mask_generator.fifo_write_energy_j",
-                required(g.fifo_write_energy_j, "mask_generator.fifo_write_energy_j")?,
-            )?,
-            fifo_read_energy_j: checked_energy(
-                "mask_generator.fifo_read_energy_j",
-                required(g.fifo_read_energy_j, "mask_generator.fifo_read_energy_j")?,
-            )?,
-            bus_transfer_energy_j: checked_energy("bus.energy_per_transfer_j", bus.energy_per_transfer_j)?,
-            leakage_energy_per_cycle_j: checked_energy("mask_generator.leakage_power_w", leak / f_c)?,
-        };
-        match g.kind {
-            GenKind::Software => {
-                return Err(Error::bad_input(
-                    "field `mask_generator.kind`: `software` has no coprocessor to model",
-                ));
-            }
-            GenKind::Pcmos => {
+        match &model.mask_generator {
+            Generator::Software => Err(Error::bad_input(
+                "field `mask_generator.kind`: `software` has no coprocessor to model",
+            )),
+            Generator::Pcmos(g) => {
+                let mut p = CoprocPrices::shared(&g.coproc)?;
                 let op =
                     op.ok_or_else(|| Error::internal("PCMOS prices need the resolved operating point"))?;
                 p.kind = LaneKind::Pcmos;
@@ -111,22 +77,40 @@ impl CoprocPrices {
                 p.latch_energy_j = checked_energy("mask_generator.pcmos.latch_energy_j", op.latch_energy_j)?;
                 p.noise_source_energy_per_cycle_j = checked_energy(
                     "mask_generator.pcmos.noise_source_power_w",
-                    op.noise_source_power_w / f_c,
+                    op.noise_source_power_w / g.coproc.clock_hz,
                 )?;
+                Ok(p)
             }
-            GenKind::Lfsr => {
-                let l = g.lfsr.as_ref().ok_or_else(|| {
-                    Error::bad_input("field `mask_generator.lfsr`: required for kind `lfsr`")
-                })?;
+            Generator::Lfsr(g) => {
+                let mut p = CoprocPrices::shared(&g.coproc)?;
                 p.kind = LaneKind::Lfsr;
-                p.lfsr_step_energy_j =
-                    checked_energy("mask_generator.lfsr.energy_per_step_j", l.energy_per_step_j)?;
-                p.comparator_energy_j =
-                    checked_energy("mask_generator.lfsr.comparator_energy_j", l.comparator_energy_j)?;
+                p.lfsr_step_energy_j = g.lfsr.energy_per_step_j;
+                p.comparator_energy_j = g.lfsr.comparator_energy_j;
                 // 0: taken from the bank's own event counts (its steps per mask bit).
                 p.lfsr_steps_per_bit = 0;
+                Ok(p)
             }
         }
-        Ok(p)
+    }
+
+    /// The prices every coprocessor has (FIFO, bus, leakage), the lanes' left at zero.
+    fn shared(c: &CoprocParams) -> Result<CoprocPrices> {
+        Ok(CoprocPrices {
+            kind: LaneKind::Pcmos,
+            switch_energy_j: 0.0,
+            static_activity: false,
+            latch_energy_j: 0.0,
+            noise_source_energy_per_cycle_j: 0.0,
+            lfsr_step_energy_j: 0.0,
+            lfsr_steps_per_bit: 0,
+            comparator_energy_j: 0.0,
+            fifo_write_energy_j: c.fifo_write_energy_j,
+            fifo_read_energy_j: c.fifo_read_energy_j,
+            bus_transfer_energy_j: c.bus.energy_per_transfer_j,
+            leakage_energy_per_cycle_j: checked_energy(
+                "mask_generator.leakage_power_w",
+                c.leakage_power_w / c.clock_hz,
+            )?,
+        })
     }
 }

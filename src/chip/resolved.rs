@@ -12,7 +12,8 @@
 use crate::chip::{pcmos, switch};
 use crate::error::{Error, Result};
 use crate::hw::{
-    Activity, BusParams, EvalMode, GenKind, HwModel, LfsrParams, MaskGenParams, NoiseModel, PcmosParams,
+    Activity, BusParams, EvalMode, GenKind, Generator, HwModel, LfsrParams, NoiseModel, NoiseSource,
+    OperatingPointSpec, PcmosParams,
 };
 use crate::physics;
 use serde::Serialize;
@@ -267,7 +268,7 @@ pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
     };
     let mut out = Resolved {
         name: model.name.clone(),
-        kind: model.mask_generator.kind,
+        kind: model.mask_generator.kind(),
         host,
         generator: None,
         bus: None,
@@ -275,39 +276,33 @@ pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
         lfsr: None,
         parameters: model.clone(),
     };
-    let g = &model.mask_generator;
-    if g.kind == GenKind::Software {
-        return Ok(out);
-    }
-    // validate() guarantees these are present for lfsr / pcmos.
-    let missing = |f: &str| Error::internal(format!("validated model lacks `{f}`"));
-    let bus = model.bus.as_ref().ok_or_else(|| missing("bus"))?;
-    let lanes = g.lanes.ok_or_else(|| missing("mask_generator.lanes"))?;
-    let clock_hz = g.clock_hz.ok_or_else(|| missing("mask_generator.clock_hz"))?;
+    let c = match &model.mask_generator {
+        Generator::Software => return Ok(out),
+        Generator::Lfsr(g) => &g.coproc,
+        Generator::Pcmos(g) => &g.coproc,
+    };
+    let (lanes, clock_hz, bus) = (c.lanes, c.clock_hz, &c.bus);
     let bits_per_s = f64::from(lanes) * clock_hz;
-    let leak_w = g
-        .leakage_power_w
-        .ok_or_else(|| missing("mask_generator.leakage_power_w"))?;
     let mut e = EnergyPerBit {
-        coproc_leakage_j: leak_w / bits_per_s,
+        coproc_leakage_j: c.leakage_power_w / bits_per_s,
         ..EnergyPerBit::default()
     };
-    match g.kind {
-        GenKind::Pcmos => {
-            let p = g.pcmos.as_ref().ok_or_else(|| missing("mask_generator.pcmos"))?;
+    match &model.mask_generator {
+        Generator::Pcmos(g) => {
+            let p = &g.pcmos;
             let d = resolve_pcmos(p, clock_hz, lanes, keep_p)?;
             e.switch_eval_j = Some(d.switching_energy_j * d.charges_per_eval);
             e.latch_j = Some(p.latch_energy_j);
             e.noise_source_j = Some(p.noise_source_power_w / bits_per_s);
             out.pcmos = Some(d);
         }
-        GenKind::Lfsr => {
-            let l = g.lfsr.as_ref().ok_or_else(|| missing("mask_generator.lfsr"))?;
+        Generator::Lfsr(g) => {
+            let l = &g.lfsr;
             e.lfsr_step_j = Some(f64::from(l.compare_bits) * l.energy_per_step_j);
             e.comparator_j = Some(l.comparator_energy_j);
             out.lfsr = Some(resolve_lfsr(l, keep_p));
         }
-        GenKind::Software => unreachable!("handled above"),
+        Generator::Software => unreachable!("returned above"),
     }
     e.lane_total_j = [
         e.switch_eval_j,
@@ -321,34 +316,22 @@ pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
     .sum::<f64>()
         + e.coproc_leakage_j;
     let width = f64::from(bus.width_bits);
-    e.fifo_write_j = fifo_energy(g, true)? / width;
-    e.fifo_read_j = fifo_energy(g, false)? / width;
+    e.fifo_write_j = c.fifo_write_energy_j / width;
+    e.fifo_read_j = c.fifo_read_energy_j / width;
     e.bus_transfer_j = bus.energy_per_transfer_j / width;
     e.delivered_total_j = e.lane_total_j + e.fifo_write_j + e.fifo_read_j + e.bus_transfer_j;
-    let depth = g
-        .fifo_depth_words
-        .ok_or_else(|| missing("mask_generator.fifo_depth_words"))?;
     out.generator = Some(GeneratorDerived {
         lanes,
         clock_hz,
         cycle_time_s: 1.0 / clock_hz,
         bits_per_s,
-        fifo_capacity_bits: u64::from(depth) * u64::from(bus.width_bits),
-        clock_gating: g.clock_gating.unwrap_or(false),
+        fifo_capacity_bits: u64::from(c.fifo_depth_words) * u64::from(bus.width_bits),
+        clock_gating: c.clock_gating,
         power_full_rate_w: e.delivered_total_j * bits_per_s,
         energy_per_bit: e,
     });
     out.bus = Some(resolve_bus(bus, model.host.clock_hz));
     Ok(out)
-}
-
-fn fifo_energy(g: &MaskGenParams, write: bool) -> Result<f64> {
-    let v = if write {
-        g.fifo_write_energy_j
-    } else {
-        g.fifo_read_energy_j
-    };
-    v.ok_or_else(|| Error::internal("validated model lacks a FIFO energy"))
 }
 
 fn resolve_bus(b: &BusParams, host_clock_hz: f64) -> BusDerived {
@@ -376,13 +359,17 @@ fn resolve_lfsr(l: &LfsrParams, keep_p: Option<f64>) -> LfsrDerived {
 
 fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>) -> Result<PcmosDerived> {
     let n = &p.noise;
-    let thermal_input_rms_v = match n.model {
-        NoiseModel::Rms => None,
-        NoiseModel::Thermal => Some(physics::thermal_sigma_v(
+    let thermal_input_rms_v = match n.source {
+        NoiseSource::Rms { .. } => None,
+        NoiseSource::Thermal {
+            resistance_ohm,
+            temperature_k,
+            ..
+        } => Some(physics::thermal_sigma_v(
             1.0,
-            n.resistance_ohm.unwrap_or(f64::NAN),
+            resistance_ohm,
             n.bandwidth_hz,
-            n.temperature_k.unwrap_or(f64::NAN),
+            temperature_k,
         )),
     };
     // The simulator's own operating point (pcmos::OperatingPoint), so that what `hw show`
@@ -393,10 +380,9 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
             switch::OperatingPoint::for_keep_p(p, clock_hz, k).map_err(|e| e.context("--keep"))?,
         ),
         None => (
-            if p.vdd_v.is_some() {
-                OperatingFrom::VddV
-            } else {
-                OperatingFrom::TargetP
+            match p.operating_point {
+                OperatingPointSpec::Vdd(_) => OperatingFrom::VddV,
+                OperatingPointSpec::TargetP(_) => OperatingFrom::TargetP,
             },
             switch::OperatingPoint::new(p, clock_hz)?,
         ),
@@ -430,7 +416,7 @@ fn resolve_pcmos(p: &PcmosParams, clock_hz: f64, lanes: u32, keep_p: Option<f64>
         .collect();
     let lane_p = spread(&lane_ps);
     Ok(PcmosDerived {
-        noise_model: n.model,
+        noise_model: n.source.model(),
         sigma_v,
         thermal_input_rms_v,
         operating_point_from: from,
@@ -501,7 +487,7 @@ mod tests {
         let e = &g.energy_per_bit;
         let p = r.pcmos.as_ref().unwrap();
         // Noise source and leakage amortised over L bits per cycle at full rate.
-        let mp = m.mask_generator.pcmos.as_ref().unwrap();
+        let mp = m.mask_generator.pcmos().unwrap();
         assert_eq!(e.noise_source_j, Some(mp.noise_source_power_w / g.bits_per_s));
         assert_eq!(e.switch_eval_j, Some(p.switching_energy_j));
         let sum =
@@ -510,19 +496,7 @@ mod tests {
         assert!((g.power_full_rate_w - e.delivered_total_j * g.bits_per_s).abs() < 1e-15);
         // Software has no generator section.
         let mut sw = m.clone();
-        sw.mask_generator = crate::hw::MaskGenParams {
-            kind: GenKind::Software,
-            lanes: None,
-            clock_hz: None,
-            fifo_depth_words: None,
-            fifo_write_energy_j: None,
-            fifo_read_energy_j: None,
-            clock_gating: None,
-            leakage_power_w: None,
-            lfsr: None,
-            pcmos: None,
-        };
-        sw.bus = None;
+        sw.mask_generator = Generator::Software;
         let r = resolve(&sw, None).unwrap();
         assert!(r.generator.is_none() && r.pcmos.is_none() && r.bus.is_none());
     }

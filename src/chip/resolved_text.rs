@@ -2,7 +2,7 @@
 //! derived value in engineering notation with its unit.
 
 use super::resolved::{OperatingFrom, Resolved};
-use crate::hw::{Activity, EvalMode, GenKind};
+use crate::hw::{Activity, EvalMode, GenKind, NoiseSource};
 use crate::report::eng;
 
 /// A probability or other dimensionless value: six significant digits, scientific notation
@@ -38,7 +38,8 @@ pub fn render_text(r: &Resolved) -> String {
     };
     out.push_str(&format!(
         "{} ({}, mask generator kind {kind})\n",
-        r.name, r.parameters.format
+        r.name,
+        crate::hw::FORMAT
     ));
     if !r.parameters.description.is_empty() {
         out.push_str(&wrap(&r.parameters.description, 96, "  "));
@@ -112,27 +113,21 @@ pub fn render_text(r: &Resolved) -> String {
     }
 
     if let Some(p) = &r.pcmos {
-        let noise = match p.thermal_input_rms_v {
-            Some(t) => {
-                let n = &r
-                    .parameters
-                    .mask_generator
-                    .pcmos
-                    .as_ref()
-                    .map(|x| x.noise.clone());
-                let (g, temp) = n
-                    .as_ref()
-                    .map(|n| (n.gain.unwrap_or(f64::NAN), n.temperature_k.unwrap_or(f64::NAN)))
-                    .unwrap_or((f64::NAN, f64::NAN));
-                format!(
-                    "{} (thermal: G = {} × √(4kTRΔf) = {} at {})",
-                    eng(p.sigma_v, "V"),
-                    plain_number(g),
-                    eng(t, "V"),
-                    eng(temp, "K")
-                )
-            }
-            None => format!("{} (given)", eng(p.sigma_v, "V")),
+        let source = r.parameters.mask_generator.pcmos().map(|x| &x.noise.source);
+        let noise = match (source, p.thermal_input_rms_v) {
+            (
+                Some(NoiseSource::Thermal {
+                    gain, temperature_k, ..
+                }),
+                Some(t),
+            ) => format!(
+                "{} (thermal: G = {} × √(4kTRΔf) = {} at {})",
+                eng(p.sigma_v, "V"),
+                plain_number(*gain),
+                eng(t, "V"),
+                eng(*temperature_k, "K")
+            ),
+            _ => format!("{} (given)", eng(p.sigma_v, "V")),
         };
         rows.push(("noise σ".into(), noise));
         let op = match p.operating_point_from {

@@ -16,7 +16,7 @@ use crate::chip::bank::LaneBank;
 use crate::chip::ledger::{Entry, Ledger};
 use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{Generator, HwModel};
 use crate::rng::bernoulli::{BernoulliWords, DEFAULT_PRECISION_BITS};
 
 /// The software random-bit generator of the host (the baseline β).
@@ -71,14 +71,14 @@ impl Soc {
     /// overrides the keep probability ([`resolve_keep_p`]); `seed` seeds the bits.
     pub fn new(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Soc> {
         let p = resolve_keep_p(model, keep_p)?;
-        match model.mask_generator.kind {
-            GenKind::Software => Soc::software(model, p, seed),
-            GenKind::Lfsr => {
+        match &model.mask_generator {
+            Generator::Software => Soc::software(model, p, seed),
+            Generator::Lfsr(_) => {
                 // An LFSR has no p of its own: run it at the resolved keep p.
                 let bank = crate::chip::factory::build_bank(model, Some(p), seed)?;
                 Soc::with_bank(model, bank, CoprocPrices::from_model(model, None)?, p)
             }
-            GenKind::Pcmos => {
+            Generator::Pcmos(_) => {
                 // The file's own operating point unless a keep p is asked (so that a file
                 // giving vdd_v keeps its exact supply).
                 let op = crate::chip::factory::operating_point(model, keep_p)?;

@@ -23,7 +23,7 @@ pub fn lane_offsets_v(nonideal: &crate::hw::NonIdealParams, lanes: usize) -> Vec
 }
 
 use crate::error::{Error, Result};
-use crate::hw::{Activity, PcmosParams, SwitchFunction};
+use crate::hw::{Activity, OperatingPointSpec, PcmosParams, SwitchFunction};
 use crate::physics::{ar1_rho, p_for_vdd, phi, phi_inv, switching_energy_j, vdd_for_p};
 
 /// The value a switch computing `function` on `input_bit` should emit (the paper's Table 1).
@@ -75,21 +75,13 @@ pub struct OperatingPoint {
 }
 
 impl OperatingPoint {
-    /// Resolve `params` as configured: Vdd from `vdd_v`, or from `target_p` via
+    /// Resolve `params` as configured: Vdd given, or from the target p via
     /// Vdd = 2σ·Φ⁻¹(p). `clock_hz` is the coprocessor clock (sets ρ).
     pub fn new(params: &PcmosParams, clock_hz: f64) -> Result<Self> {
         let sigma_v = checked_sigma(params)?;
-        let vdd_v = match (params.vdd_v, params.target_p) {
-            (Some(v), None) => v,
-            (None, Some(p)) => {
-                crate::hw::check_keep_p("mask_generator.pcmos.target_p", p)?;
-                vdd_for_p(p, sigma_v)
-            }
-            _ => {
-                return Err(Error::bad_input(
-                    "fields `mask_generator.pcmos.vdd_v` / `mask_generator.pcmos.target_p`: give exactly one",
-                ));
-            }
+        let vdd_v = match params.operating_point {
+            OperatingPointSpec::Vdd(v) => v,
+            OperatingPointSpec::TargetP(p) => vdd_for_p(p, sigma_v),
         };
         Self::resolve(params, clock_hz, sigma_v, vdd_v)
     }

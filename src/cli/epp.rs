@@ -144,7 +144,7 @@ fn file_stem(name: &str) -> String {
 
 /// The keep p an architecture's resolved view is computed at (as [`crate::chip::soc::Soc::new`] runs it).
 fn resolved_keep(model: &HwModel, keep: Option<f64>) -> Result<Option<f64>> {
-    Ok(match model.mask_generator.kind {
+    Ok(match model.mask_generator.kind() {
         GenKind::Pcmos => keep,
         _ => Some(crate::chip::coprocessor::resolve_keep_p(model, keep)?),
     })

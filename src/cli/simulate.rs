@@ -97,7 +97,7 @@ pub fn run(a: &Args) -> Result<()> {
         let v = json!({
             "architecture": model.name,
             "hw_file": origin,
-            "kind": model.mask_generator.kind,
+            "kind": model.mask_generator.kind(),
             "keep_p": soc.keep_p(),
             "seed": a.seed,
             "host_compute_cycles": a.cycles,

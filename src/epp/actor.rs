@@ -142,7 +142,7 @@ pub fn evaluate(model: &HwModel, w: &ActorWorkload) -> Result<ActorEpp> {
     } else {
         1.0
     };
-    let arch_masks = if model.mask_generator.kind == GenKind::Software {
+    let arch_masks = if model.mask_generator.kind() == GenKind::Software {
         MaskMode::Software
     } else {
         MaskMode::Hw
@@ -171,14 +171,14 @@ pub fn evaluate(model: &HwModel, w: &ActorWorkload) -> Result<ActorEpp> {
     }
     let flux = bits as f64 / cycles as f64;
     let (mut gamma_eq5, eq5_terms) = predicted_gamma(&model.host, flux);
-    if model.mask_generator.kind == GenKind::Software {
+    if model.mask_generator.kind() == GenKind::Software {
         gamma_eq5 = Some(1.0);
     }
     let es = Split::energy(&arch.ledger, f);
     let sat = arch.saturations.total();
     Ok(ActorEpp {
         architecture: model.name.clone(),
-        kind: model.mask_generator.kind,
+        kind: model.mask_generator.kind(),
         keep_p,
         workload: w.clone(),
         mask_bits_per_forward: bits,

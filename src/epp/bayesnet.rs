@@ -279,10 +279,12 @@ impl Supplies {
         let kind = if baseline {
             GenKind::Software
         } else {
-            model.mask_generator.kind
+            model.mask_generator.kind()
         };
         let mut one_lane = model.clone();
-        one_lane.mask_generator.lanes = one_lane.mask_generator.lanes.map(|_| 1);
+        if let Some(c) = one_lane.mask_generator.coproc_mut() {
+            c.lanes = 1;
+        }
         let (mut socs, mut invert, mut of) = (Vec::new(), Vec::new(), BTreeMap::new());
         for (k, &p) in ps.iter().enumerate() {
             let s = supply_seed(seed, k as u64);
@@ -444,8 +446,8 @@ pub fn evaluate(model: &HwModel, net: &Net, cost: SamplerCost, samples: u64, see
             net.file.name
         )));
     }
-    let mut arch =
-        Supplies::new(model, &ps, seed, model.mask_generator.kind == GenKind::Software).map_err(|e| {
+    let mut arch = Supplies::new(model, &ps, seed, model.mask_generator.kind() == GenKind::Software)
+        .map_err(|e| {
             e.context(format!(
                 "architecture `{}`, network `{}`",
                 model.name, net.file.name
@@ -457,12 +459,12 @@ pub fn evaluate(model: &HwModel, net: &Net, cost: SamplerCost, samples: u64, see
     let det = a.ledger.get(crate::chip::ledger::Entry::HostCompute).count;
     let flux = a.bits as f64 / det.max(1) as f64;
     let (mut g5, terms) = predicted_gamma(&model.host, flux);
-    if model.mask_generator.kind == GenKind::Software {
+    if model.mask_generator.kind() == GenKind::Software {
         g5 = Some(1.0);
     }
     Ok(BayesEpp {
         architecture: model.name.clone(),
-        kind: model.mask_generator.kind,
+        kind: model.mask_generator.kind(),
         network: net.file.name.clone(),
         cost,
         switches: ps.len(),
@@ -560,7 +562,7 @@ mod tests {
             }
             assert_eq!(r.switches, 9);
             assert_eq!(r.architecture_run.bits, 5 * 300_000, "no CPT entry is 0 or 1");
-            if m.mask_generator.kind != GenKind::Software {
+            if m.mask_generator.kind() != GenKind::Software {
                 let (g4, g5) = (r.gamma_eq4.unwrap(), r.gamma_eq5.unwrap());
                 assert!(g4 > 1.5 && g4 <= g5 * 1.0001, "{f}: eq.4 {g4}, eq.5 {g5}");
             }

@@ -125,13 +125,13 @@ pub fn evaluate(model: &HwModel, w: &Workload, keep_p: Option<f64>, seed: u64) -
     run_workload(&mut base, w)?;
     run_workload(&mut arch, w)?;
     let (mut gamma_eq5, eq5_terms) = predicted_gamma(&model.host, w.flux());
-    if model.mask_generator.kind == GenKind::Software {
+    if model.mask_generator.kind() == GenKind::Software {
         // The architecture is its own baseline: nothing is offloaded, Γ = 1 by definition.
         gamma_eq5 = Some(1.0);
     }
     Ok(EppResult {
         architecture: model.name.clone(),
-        kind: model.mask_generator.kind,
+        kind: model.mask_generator.kind(),
         keep_p: p,
         workload: *w,
         gamma_eq4: measured_gamma(base.ledger(), arch.ledger()),
@@ -247,7 +247,7 @@ pub fn gamma_series(model: &HwModel, pts: &[SweepPoint], fine: &[f64]) -> crate:
         predicted: fine
             .iter()
             .filter_map(|&f| {
-                if model.mask_generator.kind == GenKind::Software {
+                if model.mask_generator.kind() == GenKind::Software {
                     Some((f, 1.0))
                 } else {
                     predicted_gamma(&model.host, f).0.map(|g| (f, g))

@@ -1,11 +1,15 @@
 //! The hardware format: `psoc-hw/1` parameter files (`hw-models/*.json`, `docs/hw-models.md`).
 //!
 //! Plain, documented parameter structs in SI base units, kept apart from the models that use
-//! them (gem5 style), and their validation: serde for shape (unknown keys, wrong types and
-//! missing fields name the JSON path), then range and cross-field rules.
+//! them (gem5 style), and their validation, done once when a file loads: serde for shape
+//! (unknown keys, wrong types and missing fields name the JSON path), then range and
+//! cross-field rules, which build the typed model. What a generator kind or a noise model
+//! needs is carried by its enum variant ([`Generator`], [`NoiseSource`],
+//! [`OperatingPointSpec`]), so the rooms above never check for a missing parameter.
 //!
 //! Offers the rooms above the parameter structs ([`HwModel`] and its sections), the embedded
-//! default model and [`check_keep_p`]. Depends only on [`crate::physics`] and the error type.
+//! default model, [`check_keep_p`] and [`check_keep_for`]. Depends only on [`crate::physics`]
+//! and the error type.
 
 pub mod model;
 

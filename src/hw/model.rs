@@ -2,10 +2,21 @@
 //!
 //! These are plain parameter structs, kept apart from the models that use them (gem5 style):
 //! every field is in SI base units with the unit in its name, and is documented with its
-//! valid range in `docs/hw-models.md`. Loading is two steps: serde turns the JSON into these
-//! structs (unknown keys, wrong types and missing fields are errors naming the JSON path),
-//! then [`HwModel::validate`] checks ranges and cross-field rules. Nothing is defaulted
-//! silently where an energy number is concerned: every energy field is required.
+//! valid range in `docs/hw-models.md`.
+//!
+//! Parse, don't validate: loading turns the JSON into a [`HwModel`] whose types say which
+//! parameters an architecture has, so that no user of the model checks for them again.
+//! Two steps. (1) serde reads the JSON into private raw structs that mirror the file (unknown
+//! keys, wrong types and missing fields are errors naming the JSON path; the fields that
+//! depend on the generator kind or the noise model are options there). (2) One validation
+//! pass checks ranges and cross-field rules, in a fixed order so that each bad file gets the
+//! same first message, and builds the typed model as it goes: the kind of generator becomes
+//! the [`Generator`] variant carrying exactly that kind's parameters, the noise model the
+//! [`NoiseSource`] variant, and `vdd_v` / `target_p` the [`OperatingPointSpec`]. Nothing is
+//! defaulted silently where an energy number is concerned: every energy field is required.
+//!
+//! A model serialises back to the file format (the raw structs again), so what reports write
+//! beside results is itself a valid `psoc-hw/1` file.
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -25,24 +36,19 @@ pub const DEFAULT_MODEL_JSON: &str = include_str!("../../hw-models/pcmos-sa1100.
 /// File name of the embedded default, for messages and reports.
 pub const DEFAULT_MODEL_NAME: &str = "hw-models/pcmos-sa1100.json (embedded)";
 
-/// One architecture: a host, optionally a mask-generating coprocessor, and the bus between.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// One architecture: a host and where its mask bits come from (the host itself, or a
+/// coprocessor with the bus between them). Built by [`HwModel::from_json_str`] /
+/// [`HwModel::load`], which validate it; its format tag is [`FORMAT`].
+#[derive(Debug, Clone, PartialEq)]
 pub struct HwModel {
-    /// Must be `"psoc-hw/1"`.
-    pub format: String,
-    /// Short identifier of the architecture (used in reports).
+    /// Short identifier of the architecture (used in reports); not empty.
     pub name: String,
     /// Free text: what this architecture is and where its numbers come from.
-    #[serde(default)]
     pub description: String,
     /// The host processor / MLP engine.
     pub host: HostParams,
     /// Where mask bits come from.
-    pub mask_generator: MaskGenParams,
-    /// The bus between coprocessor and host; required unless the generator is `software`.
-    #[serde(default)]
-    pub bus: Option<BusParams>,
+    pub mask_generator: Generator,
 }
 
 /// The host: a processor or neuromorphic MLP engine with one clock.
@@ -160,7 +166,8 @@ pub enum FormatMode {
     Auto,
 }
 
-/// Which kind of mask generator the architecture has.
+/// Which kind of mask generator the architecture has: the tag of [`Generator`], as the file
+/// writes it (`mask_generator.kind`) and reports name it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GenKind {
@@ -172,40 +179,108 @@ pub enum GenKind {
     Pcmos,
 }
 
-/// The mask-generating coprocessor. For `software`, only `kind` may be present.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MaskGenParams {
-    pub kind: GenKind,
-    /// Bits produced per coprocessor cycle (one per lane). Range [1, 4096]; must divide the
-    /// bus width or be a multiple of it.
-    #[serde(default)]
-    pub lanes: Option<u32>,
+/// Where the architecture's mask bits come from; each variant carries exactly the parameters
+/// of its kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Generator {
+    /// No coprocessor and no bus: the host makes mask bits in software (the baseline β).
+    Software,
+    /// A coprocessor of LFSR + comparator lanes.
+    Lfsr(LfsrGen),
+    /// A coprocessor of PCMOS probabilistic switches.
+    Pcmos(PcmosGen),
+}
+
+/// An LFSR coprocessor: its shape and bus, and its lanes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LfsrGen {
+    pub coproc: CoprocParams,
+    pub lfsr: LfsrParams,
+}
+
+/// A PCMOS coprocessor: its shape and bus, and its switches.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PcmosGen {
+    pub coproc: CoprocParams,
+    pub pcmos: PcmosParams,
+}
+
+/// What every coprocessor has whatever its lanes: lanes, clock, output FIFO, leakage, and the
+/// bus to the host (the file's top-level `bus`, which exists exactly when a coprocessor does).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoprocParams {
+    /// Bits produced per coprocessor cycle (one per lane). Range [1, 4096]; divides the bus
+    /// width or is a multiple of it.
+    pub lanes: u32,
     /// Coprocessor clock, Hz. Range (0, 1e11].
-    #[serde(default)]
-    pub clock_hz: Option<f64>,
+    pub clock_hz: f64,
     /// Output FIFO depth, words of the bus width. Range [1, 2^20].
-    #[serde(default)]
-    pub fifo_depth_words: Option<u32>,
+    pub fifo_depth_words: u32,
     /// Energy of writing one word into the FIFO, J. Range [0, 1e-6].
-    #[serde(default)]
-    pub fifo_write_energy_j: Option<f64>,
+    pub fifo_write_energy_j: f64,
     /// Energy of reading one word out of the FIFO, J. Range [0, 1e-6].
-    #[serde(default)]
-    pub fifo_read_energy_j: Option<f64>,
+    pub fifo_read_energy_j: f64,
     /// Whether a full FIFO gates the lanes' clock (true) or the lanes keep evaluating and
     /// their bits are discarded (false).
-    #[serde(default)]
-    pub clock_gating: Option<bool>,
+    pub clock_gating: bool,
     /// Static leakage power of the whole coprocessor, W. Range [0, 10].
-    #[serde(default)]
-    pub leakage_power_w: Option<f64>,
-    /// LFSR parameters; required for kind `lfsr`.
-    #[serde(default)]
-    pub lfsr: Option<LfsrParams>,
-    /// PCMOS parameters; required for kind `pcmos`.
-    #[serde(default)]
-    pub pcmos: Option<PcmosParams>,
+    pub leakage_power_w: f64,
+    /// The bus from the FIFO to the host.
+    pub bus: BusParams,
+}
+
+impl Generator {
+    /// The kind tag of this generator.
+    pub fn kind(&self) -> GenKind {
+        match self {
+            Generator::Software => GenKind::Software,
+            Generator::Lfsr(_) => GenKind::Lfsr,
+            Generator::Pcmos(_) => GenKind::Pcmos,
+        }
+    }
+
+    /// The coprocessor's shape and bus; `None` for the software generator.
+    pub fn coproc(&self) -> Option<&CoprocParams> {
+        match self {
+            Generator::Software => None,
+            Generator::Lfsr(g) => Some(&g.coproc),
+            Generator::Pcmos(g) => Some(&g.coproc),
+        }
+    }
+
+    /// Mutable [`Generator::coproc`] (for variants of a model built in code; re-check them
+    /// with [`HwModel::validate`]).
+    pub fn coproc_mut(&mut self) -> Option<&mut CoprocParams> {
+        match self {
+            Generator::Software => None,
+            Generator::Lfsr(g) => Some(&mut g.coproc),
+            Generator::Pcmos(g) => Some(&mut g.coproc),
+        }
+    }
+
+    /// The PCMOS switches; `None` unless the kind is `pcmos`.
+    pub fn pcmos(&self) -> Option<&PcmosParams> {
+        match self {
+            Generator::Pcmos(g) => Some(&g.pcmos),
+            _ => None,
+        }
+    }
+
+    /// Mutable [`Generator::pcmos`].
+    pub fn pcmos_mut(&mut self) -> Option<&mut PcmosParams> {
+        match self {
+            Generator::Pcmos(g) => Some(&mut g.pcmos),
+            _ => None,
+        }
+    }
+
+    /// The LFSR lanes; `None` unless the kind is `lfsr`.
+    pub fn lfsr(&self) -> Option<&LfsrParams> {
+        match self {
+            Generator::Lfsr(g) => Some(&g.lfsr),
+            _ => None,
+        }
+    }
 }
 
 /// An LFSR + comparator lane: `compare_bits` LFSR bits form a uniform integer U, and the mask
@@ -246,7 +321,8 @@ pub enum SwitchFunction {
     ConstantOne,
 }
 
-/// How σ, the RMS noise voltage at the switch's output node, is given.
+/// How σ, the RMS noise voltage at the switch's output node, is given: the tag of
+/// [`NoiseSource`], as the file writes it (`noise.model`) and reports name it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NoiseModel {
@@ -257,25 +333,66 @@ pub enum NoiseModel {
 }
 
 /// The noise coupled to the switch's output.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct NoiseParams {
-    pub model: NoiseModel,
-    /// RMS noise voltage, V (model `rms`). Range (0, 10].
-    #[serde(default)]
-    pub rms_v: Option<f64>,
-    /// Voltage gain of the noise amplifier, V/V (model `thermal`). Range (0, 1e9].
-    #[serde(default)]
-    pub gain: Option<f64>,
-    /// Noise resistor, Ω (model `thermal`). Range (0, 1e12].
-    #[serde(default)]
-    pub resistance_ohm: Option<f64>,
-    /// Temperature, K (model `thermal`). Range (0, 1000].
-    #[serde(default)]
-    pub temperature_k: Option<f64>,
-    /// Noise bandwidth, Hz (both models; sets σ for `thermal` and the temporal correlation
+    /// Where σ comes from.
+    pub source: NoiseSource,
+    /// Noise bandwidth Δf, Hz (sets σ for a thermal source, and the temporal correlation
     /// ρ = exp(−2π·Δf/f_clk) when that is enabled). Range (0, 1e12].
     pub bandwidth_hz: f64,
+}
+
+/// The noise source, with exactly the parameters of its model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NoiseSource {
+    /// σ given directly.
+    Rms {
+        /// RMS noise voltage at the output node, V. Range (0, 10].
+        rms_v: f64,
+    },
+    /// An amplified noise resistor: σ = gain · √(4·k·T·R·Δf), which must lie in (0, 10] V.
+    Thermal {
+        /// Voltage gain of the noise amplifier, V/V. Range (0, 1e9].
+        gain: f64,
+        /// Noise resistor R, Ω. Range (0, 1e12].
+        resistance_ohm: f64,
+        /// Temperature T, K. Range (0, 1000].
+        temperature_k: f64,
+    },
+}
+
+impl NoiseSource {
+    /// The model tag of this source.
+    pub fn model(&self) -> NoiseModel {
+        match self {
+            NoiseSource::Rms { .. } => NoiseModel::Rms,
+            NoiseSource::Thermal { .. } => NoiseModel::Thermal,
+        }
+    }
+}
+
+impl NoiseParams {
+    /// RMS noise voltage σ at the output node, V.
+    pub fn sigma_v(&self) -> f64 {
+        match self.source {
+            NoiseSource::Rms { rms_v } => rms_v,
+            NoiseSource::Thermal {
+                gain,
+                resistance_ohm,
+                temperature_k,
+            } => crate::physics::thermal_sigma_v(gain, resistance_ohm, self.bandwidth_hz, temperature_k),
+        }
+    }
+}
+
+/// How the switches' supply is fixed (the file gives exactly one of `vdd_v` and `target_p`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OperatingPointSpec {
+    /// The supply Vdd itself, V (`vdd_v`); p = Φ(Vdd/2σ) follows. Range (0, vdd_max_v].
+    Vdd(f64),
+    /// The target probability of correctness p (`target_p`); Vdd = 2σ·Φ⁻¹(p) follows.
+    /// Range (0.5, 1), and the supply it needs is at most `vdd_max_v`.
+    TargetP(f64),
 }
 
 /// Non-idealities of the switch array, each switchable.
@@ -306,19 +423,14 @@ pub enum EvalMode {
 }
 
 /// A PCMOS switch lane.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PcmosParams {
     /// Switched capacitance of the output node, F. Range (0, 1e-9].
     pub capacitance_f: f64,
+    /// The noise at the output node.
     pub noise: NoiseParams,
-    /// Supply voltage, V. Exactly one of `vdd_v` and `target_p`. Range (0, vdd_max_v].
-    #[serde(default)]
-    pub vdd_v: Option<f64>,
-    /// Target probability of correctness. Exactly one of `vdd_v` and `target_p`.
-    /// Range (0.5, 1), and it must need no more than `vdd_max_v`.
-    #[serde(default)]
-    pub target_p: Option<f64>,
+    /// The supply, given directly or by the probability of correctness it must reach.
+    pub operating_point: OperatingPointSpec,
     /// Highest supply the lane's regulator can produce, V. Range (0, 10].
     pub vdd_max_v: f64,
     /// Energy of the sampling latch per evaluation, J. Range [0, 1e-9].
@@ -332,8 +444,21 @@ pub struct PcmosParams {
     pub input_bit: u8,
     pub nonideal: NonIdealParams,
     /// Evaluation mode of the simulator (not a property of the chip).
-    #[serde(default)]
     pub eval_mode: EvalMode,
+}
+
+impl PcmosParams {
+    /// RMS noise voltage σ at the output node, V.
+    pub fn sigma_v(&self) -> f64 {
+        self.noise.sigma_v()
+    }
+
+    /// True when any non-ideality that breaks i.i.d. noise is on.
+    pub fn has_nonideality(&self) -> bool {
+        self.nonideal.temporal_correlation
+            || self.nonideal.common_mode_fraction > 0.0
+            || self.nonideal.offset_sigma_v > 0.0
+    }
 }
 
 /// The bus from the coprocessor's FIFO to the host.
@@ -348,11 +473,213 @@ pub struct BusParams {
     pub energy_per_transfer_j: f64,
 }
 
+// ---------------------------------------------------------------------------------------------
+// The file as written: what serde reads and what a model serialises back to. The fields that
+// depend on the generator kind or the noise model are options here and nowhere else. The
+// structs keep the names the public ones had when they were read directly, because serde's
+// messages quote a struct's Rust name ("expected struct HwModel") and those messages are part
+// of the format's contract (`tests/data/hw-corpus/`).
+
+mod raw {
+    use super::{
+        Activity, BusParams, EvalMode, GenKind, HostParams, LfsrParams, NoiseModel, NonIdealParams,
+        SwitchFunction,
+    };
+    use serde::{Deserialize, Serialize};
+
+    /// A `psoc-hw/1` file as written.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub(super) struct HwModel {
+        /// Must be `"psoc-hw/1"`.
+        pub(super) format: String,
+        pub(super) name: String,
+        #[serde(default)]
+        pub(super) description: String,
+        pub(super) host: HostParams,
+        pub(super) mask_generator: MaskGenParams,
+        /// Required unless the generator is `software`, forbidden then.
+        #[serde(default)]
+        pub(super) bus: Option<BusParams>,
+    }
+
+    /// `mask_generator` as written: for `software` only `kind` may be present; for `lfsr` and
+    /// `pcmos` every field but the other kind's section is required.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub(super) struct MaskGenParams {
+        pub(super) kind: GenKind,
+        #[serde(default)]
+        pub(super) lanes: Option<u32>,
+        #[serde(default)]
+        pub(super) clock_hz: Option<f64>,
+        #[serde(default)]
+        pub(super) fifo_depth_words: Option<u32>,
+        #[serde(default)]
+        pub(super) fifo_write_energy_j: Option<f64>,
+        #[serde(default)]
+        pub(super) fifo_read_energy_j: Option<f64>,
+        #[serde(default)]
+        pub(super) clock_gating: Option<bool>,
+        #[serde(default)]
+        pub(super) leakage_power_w: Option<f64>,
+        #[serde(default)]
+        pub(super) lfsr: Option<LfsrParams>,
+        #[serde(default)]
+        pub(super) pcmos: Option<PcmosParams>,
+    }
+
+    /// `mask_generator.pcmos` as written: exactly one of `vdd_v` and `target_p`.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub(super) struct PcmosParams {
+        pub(super) capacitance_f: f64,
+        pub(super) noise: NoiseParams,
+        #[serde(default)]
+        pub(super) vdd_v: Option<f64>,
+        #[serde(default)]
+        pub(super) target_p: Option<f64>,
+        pub(super) vdd_max_v: f64,
+        pub(super) latch_energy_j: f64,
+        pub(super) noise_source_power_w: f64,
+        pub(super) activity: Activity,
+        pub(super) function: SwitchFunction,
+        pub(super) input_bit: u8,
+        pub(super) nonideal: NonIdealParams,
+        #[serde(default)]
+        pub(super) eval_mode: EvalMode,
+    }
+
+    /// `noise` as written: `rms_v` for model `rms`; `gain`, `resistance_ohm` and `temperature_k`
+    /// for model `thermal`.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub(super) struct NoiseParams {
+        pub(super) model: NoiseModel,
+        #[serde(default)]
+        pub(super) rms_v: Option<f64>,
+        #[serde(default)]
+        pub(super) gain: Option<f64>,
+        #[serde(default)]
+        pub(super) resistance_ohm: Option<f64>,
+        #[serde(default)]
+        pub(super) temperature_k: Option<f64>,
+        pub(super) bandwidth_hz: f64,
+    }
+}
+
+impl From<&HwModel> for raw::HwModel {
+    fn from(m: &HwModel) -> raw::HwModel {
+        let (mask_generator, bus) = match &m.mask_generator {
+            Generator::Software => (
+                raw::MaskGenParams {
+                    kind: GenKind::Software,
+                    lanes: None,
+                    clock_hz: None,
+                    fifo_depth_words: None,
+                    fifo_write_energy_j: None,
+                    fifo_read_energy_j: None,
+                    clock_gating: None,
+                    leakage_power_w: None,
+                    lfsr: None,
+                    pcmos: None,
+                },
+                None,
+            ),
+            Generator::Lfsr(g) => (
+                raw::MaskGenParams {
+                    lfsr: Some(g.lfsr.clone()),
+                    ..raw::MaskGenParams::coproc(GenKind::Lfsr, &g.coproc)
+                },
+                Some(g.coproc.bus.clone()),
+            ),
+            Generator::Pcmos(g) => (
+                raw::MaskGenParams {
+                    pcmos: Some(raw::PcmosParams::from(&g.pcmos)),
+                    ..raw::MaskGenParams::coproc(GenKind::Pcmos, &g.coproc)
+                },
+                Some(g.coproc.bus.clone()),
+            ),
+        };
+        raw::HwModel {
+            format: FORMAT.to_string(),
+            name: m.name.clone(),
+            description: m.description.clone(),
+            host: m.host.clone(),
+            mask_generator,
+            bus,
+        }
+    }
+}
+
+impl raw::MaskGenParams {
+    /// The fields every coprocessor writes, with neither lane section.
+    fn coproc(kind: GenKind, c: &CoprocParams) -> raw::MaskGenParams {
+        raw::MaskGenParams {
+            kind,
+            lanes: Some(c.lanes),
+            clock_hz: Some(c.clock_hz),
+            fifo_depth_words: Some(c.fifo_depth_words),
+            fifo_write_energy_j: Some(c.fifo_write_energy_j),
+            fifo_read_energy_j: Some(c.fifo_read_energy_j),
+            clock_gating: Some(c.clock_gating),
+            leakage_power_w: Some(c.leakage_power_w),
+            lfsr: None,
+            pcmos: None,
+        }
+    }
+}
+
+impl From<&PcmosParams> for raw::PcmosParams {
+    fn from(p: &PcmosParams) -> raw::PcmosParams {
+        let (vdd_v, target_p) = match p.operating_point {
+            OperatingPointSpec::Vdd(v) => (Some(v), None),
+            OperatingPointSpec::TargetP(t) => (None, Some(t)),
+        };
+        let (rms_v, gain, resistance_ohm, temperature_k) = match p.noise.source {
+            NoiseSource::Rms { rms_v } => (Some(rms_v), None, None, None),
+            NoiseSource::Thermal {
+                gain,
+                resistance_ohm,
+                temperature_k,
+            } => (None, Some(gain), Some(resistance_ohm), Some(temperature_k)),
+        };
+        raw::PcmosParams {
+            capacitance_f: p.capacitance_f,
+            noise: raw::NoiseParams {
+                model: p.noise.source.model(),
+                rms_v,
+                gain,
+                resistance_ohm,
+                temperature_k,
+                bandwidth_hz: p.noise.bandwidth_hz,
+            },
+            vdd_v,
+            target_p,
+            vdd_max_v: p.vdd_max_v,
+            latch_energy_j: p.latch_energy_j,
+            noise_source_power_w: p.noise_source_power_w,
+            activity: p.activity,
+            function: p.function,
+            input_bit: p.input_bit,
+            nonideal: p.nonideal.clone(),
+            eval_mode: p.eval_mode,
+        }
+    }
+}
+
+/// A model serialises as the file it was read from would (absent sections as `null`).
+impl Serialize for HwModel {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        raw::HwModel::from(self).serialize(s)
+    }
+}
+
 impl HwModel {
     /// Parse and validate a model from JSON text; `origin` names the source in messages.
     pub fn from_json_str(text: &str, origin: &str) -> Result<HwModel> {
         let de = &mut serde_json::Deserializer::from_str(text);
-        let model: HwModel = serde_path_to_error::deserialize(de).map_err(|e| {
+        let file: raw::HwModel = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             // serde_json's bare messages do not say why a token was rejected; name the usual
@@ -378,8 +705,7 @@ impl HwModel {
                 Error::bad_input(format!("{origin}: field `{path}`: {inner}{hint}"))
             }
         })?;
-        model.validate().map_err(|e| e.context(origin))?;
-        Ok(model)
+        file.check().map_err(|e| e.context(origin))
     }
 
     /// Read, parse and validate a model file.
@@ -418,8 +744,17 @@ impl HwModel {
         }
     }
 
-    /// Check every range and cross-field rule. Messages name the JSON path.
+    /// Check every range and cross-field rule of a model changed in code, by the same pass
+    /// (and with the same messages, naming the JSON path) as a file gets when it loads.
     pub fn validate(&self) -> Result<()> {
+        raw::HwModel::from(self).check().map(drop)
+    }
+}
+
+impl raw::HwModel {
+    /// Check every range and cross-field rule, in the order the messages are specified by
+    /// (`tests/data/hw-corpus/`), and build the typed model. Messages name the JSON path.
+    fn check(self) -> Result<HwModel> {
         if self.format != FORMAT {
             return Err(Error::bad_input(format!(
                 "field `format`: value {:?} is not supported; valid: \"{FORMAT}\"",
@@ -461,9 +796,20 @@ impl HwModel {
             1,
             100_000,
         )?;
+        Ok(HwModel {
+            mask_generator: self.mask_generator.check(self.bus)?,
+            name: self.name,
+            description: self.description,
+            host: self.host,
+        })
+    }
+}
 
-        let g = &self.mask_generator;
-        match g.kind {
+impl raw::MaskGenParams {
+    /// The generator of kind `self.kind` with the file's `bus`.
+    fn check(self, bus: Option<BusParams>) -> Result<Generator> {
+        let g = self;
+        let kind = match g.kind {
             GenKind::Software => {
                 let present = [
                     ("lanes", g.lanes.is_some()),
@@ -481,125 +827,118 @@ impl HwModel {
                         "field `mask_generator.{k}`: not allowed for kind `software` (the host makes its own bits)"
                     )));
                 }
-                if self.bus.is_some() {
+                if bus.is_some() {
                     return Err(Error::bad_input(
                         "field `bus`: not allowed for mask_generator kind `software` (there is no coprocessor)",
                     ));
                 }
+                return Ok(Generator::Software);
             }
-            GenKind::Lfsr | GenKind::Pcmos => {
-                let kind = if g.kind == GenKind::Lfsr { "lfsr" } else { "pcmos" };
-                let lanes = required(g.lanes, "mask_generator.lanes", kind)?;
-                int_range("mask_generator.lanes", lanes, 1, MAX_LANES)?;
-                pos(
-                    "mask_generator.clock_hz",
-                    required(g.clock_hz, "mask_generator.clock_hz", kind)?,
-                    1e11,
-                )?;
-                let depth = required(g.fifo_depth_words, "mask_generator.fifo_depth_words", kind)?;
-                int_range("mask_generator.fifo_depth_words", depth, 1, MAX_FIFO_DEPTH)?;
-                nonneg(
-                    "mask_generator.fifo_write_energy_j",
-                    required(g.fifo_write_energy_j, "mask_generator.fifo_write_energy_j", kind)?,
-                    1e-6,
-                )?;
-                nonneg(
-                    "mask_generator.fifo_read_energy_j",
-                    required(g.fifo_read_energy_j, "mask_generator.fifo_read_energy_j", kind)?,
-                    1e-6,
-                )?;
-                required(g.clock_gating, "mask_generator.clock_gating", kind)?;
-                nonneg(
-                    "mask_generator.leakage_power_w",
-                    required(g.leakage_power_w, "mask_generator.leakage_power_w", kind)?,
-                    10.0,
-                )?;
-                let bus = self.bus.as_ref().ok_or_else(|| {
-                    Error::bad_input(format!("field `bus`: required for mask_generator kind `{kind}`"))
-                })?;
-                if ![8, 16, 32, 64, 128, 256, 512, 1024].contains(&bus.width_bits) {
-                    return Err(Error::bad_input(format!(
-                        "field `bus.width_bits`: value {} is not supported; valid: 8, 16, 32, 64, 128, 256, 512, 1024",
-                        bus.width_bits
-                    )));
-                }
-                int_range("bus.latency_cycles", bus.latency_cycles, 0, 10000)?;
-                nonneg("bus.energy_per_transfer_j", bus.energy_per_transfer_j, 1e-6)?;
-                if !(bus.width_bits % lanes == 0 || lanes % bus.width_bits == 0) {
-                    return Err(Error::bad_input(format!(
-                        "field `mask_generator.lanes`: value {lanes} must divide bus.width_bits ({}) or be a multiple of it",
-                        bus.width_bits
-                    )));
-                }
-                match g.kind {
-                    GenKind::Lfsr => {
-                        if g.pcmos.is_some() {
-                            return Err(Error::bad_input(
-                                "field `mask_generator.pcmos`: not allowed for kind `lfsr`",
-                            ));
-                        }
-                        let l = g.lfsr.as_ref().ok_or_else(|| {
-                            Error::bad_input("field `mask_generator.lfsr`: required for kind `lfsr`")
-                        })?;
-                        if ![16, 32, 64].contains(&l.width_bits) {
-                            return Err(Error::bad_input(format!(
-                                "field `mask_generator.lfsr.width_bits`: value {} is not supported; valid: 16, 32, 64",
-                                l.width_bits
-                            )));
-                        }
-                        int_range("mask_generator.lfsr.compare_bits", l.compare_bits, 1, 32)?;
-                        nonneg("mask_generator.lfsr.energy_per_step_j", l.energy_per_step_j, 1e-9)?;
-                        nonneg(
-                            "mask_generator.lfsr.comparator_energy_j",
-                            l.comparator_energy_j,
-                            1e-9,
-                        )?;
-                        if l.seed == 0 || (l.width_bits < 64 && l.seed >> l.width_bits != 0) {
-                            return Err(Error::out_of_range(
-                                "mask_generator.lfsr.seed",
-                                l.seed,
-                                "a non-zero integer below 2^width_bits",
-                            ));
-                        }
-                    }
-                    GenKind::Pcmos => {
-                        if g.lfsr.is_some() {
-                            return Err(Error::bad_input(
-                                "field `mask_generator.lfsr`: not allowed for kind `pcmos`",
-                            ));
-                        }
-                        let p = g.pcmos.as_ref().ok_or_else(|| {
-                            Error::bad_input("field `mask_generator.pcmos`: required for kind `pcmos`")
-                        })?;
-                        p.validate("mask_generator.pcmos")?;
-                    }
-                    GenKind::Software => unreachable!(),
-                }
-            }
+            GenKind::Lfsr => "lfsr",
+            GenKind::Pcmos => "pcmos",
+        };
+        let lanes = required(g.lanes, "mask_generator.lanes", kind)?;
+        int_range("mask_generator.lanes", lanes, 1, MAX_LANES)?;
+        let clock_hz = required(g.clock_hz, "mask_generator.clock_hz", kind)?;
+        pos("mask_generator.clock_hz", clock_hz, 1e11)?;
+        let fifo_depth_words = required(g.fifo_depth_words, "mask_generator.fifo_depth_words", kind)?;
+        int_range(
+            "mask_generator.fifo_depth_words",
+            fifo_depth_words,
+            1,
+            MAX_FIFO_DEPTH,
+        )?;
+        let fifo_write_energy_j =
+            required(g.fifo_write_energy_j, "mask_generator.fifo_write_energy_j", kind)?;
+        nonneg("mask_generator.fifo_write_energy_j", fifo_write_energy_j, 1e-6)?;
+        let fifo_read_energy_j = required(g.fifo_read_energy_j, "mask_generator.fifo_read_energy_j", kind)?;
+        nonneg("mask_generator.fifo_read_energy_j", fifo_read_energy_j, 1e-6)?;
+        let clock_gating = required(g.clock_gating, "mask_generator.clock_gating", kind)?;
+        let leakage_power_w = required(g.leakage_power_w, "mask_generator.leakage_power_w", kind)?;
+        nonneg("mask_generator.leakage_power_w", leakage_power_w, 10.0)?;
+        let bus = bus.ok_or_else(|| {
+            Error::bad_input(format!("field `bus`: required for mask_generator kind `{kind}`"))
+        })?;
+        if ![8, 16, 32, 64, 128, 256, 512, 1024].contains(&bus.width_bits) {
+            return Err(Error::bad_input(format!(
+                "field `bus.width_bits`: value {} is not supported; valid: 8, 16, 32, 64, 128, 256, 512, 1024",
+                bus.width_bits
+            )));
         }
-        Ok(())
+        int_range("bus.latency_cycles", bus.latency_cycles, 0, 10000)?;
+        nonneg("bus.energy_per_transfer_j", bus.energy_per_transfer_j, 1e-6)?;
+        if !(bus.width_bits % lanes == 0 || lanes % bus.width_bits == 0) {
+            return Err(Error::bad_input(format!(
+                "field `mask_generator.lanes`: value {lanes} must divide bus.width_bits ({}) or be a multiple of it",
+                bus.width_bits
+            )));
+        }
+        let coproc = CoprocParams {
+            lanes,
+            clock_hz,
+            fifo_depth_words,
+            fifo_write_energy_j,
+            fifo_read_energy_j,
+            clock_gating,
+            leakage_power_w,
+            bus,
+        };
+        match (g.kind, g.lfsr, g.pcmos) {
+            (GenKind::Lfsr, _, Some(_)) => Err(Error::bad_input(
+                "field `mask_generator.pcmos`: not allowed for kind `lfsr`",
+            )),
+            (GenKind::Lfsr, None, None) => Err(Error::bad_input(
+                "field `mask_generator.lfsr`: required for kind `lfsr`",
+            )),
+            (GenKind::Lfsr, Some(l), None) => {
+                check_lfsr(&l)?;
+                Ok(Generator::Lfsr(LfsrGen { coproc, lfsr: l }))
+            }
+            (GenKind::Pcmos, Some(_), _) => Err(Error::bad_input(
+                "field `mask_generator.lfsr`: not allowed for kind `pcmos`",
+            )),
+            (GenKind::Pcmos, None, None) => Err(Error::bad_input(
+                "field `mask_generator.pcmos`: required for kind `pcmos`",
+            )),
+            (GenKind::Pcmos, None, Some(p)) => Ok(Generator::Pcmos(PcmosGen {
+                coproc,
+                pcmos: p.check("mask_generator.pcmos")?,
+            })),
+            (GenKind::Software, ..) => unreachable!("returned above"),
+        }
     }
 }
 
-impl PcmosParams {
-    /// RMS noise voltage σ at the output node, V.
-    pub fn sigma_v(&self) -> f64 {
-        match self.noise.model {
-            NoiseModel::Rms => self.noise.rms_v.unwrap_or(f64::NAN),
-            NoiseModel::Thermal => crate::physics::thermal_sigma_v(
-                self.noise.gain.unwrap_or(f64::NAN),
-                self.noise.resistance_ohm.unwrap_or(f64::NAN),
-                self.noise.bandwidth_hz,
-                self.noise.temperature_k.unwrap_or(f64::NAN),
-            ),
-        }
+fn check_lfsr(l: &LfsrParams) -> Result<()> {
+    if ![16, 32, 64].contains(&l.width_bits) {
+        return Err(Error::bad_input(format!(
+            "field `mask_generator.lfsr.width_bits`: value {} is not supported; valid: 16, 32, 64",
+            l.width_bits
+        )));
     }
+    int_range("mask_generator.lfsr.compare_bits", l.compare_bits, 1, 32)?;
+    nonneg("mask_generator.lfsr.energy_per_step_j", l.energy_per_step_j, 1e-9)?;
+    nonneg(
+        "mask_generator.lfsr.comparator_energy_j",
+        l.comparator_energy_j,
+        1e-9,
+    )?;
+    if l.seed == 0 || (l.width_bits < 64 && l.seed >> l.width_bits != 0) {
+        return Err(Error::out_of_range(
+            "mask_generator.lfsr.seed",
+            l.seed,
+            "a non-zero integer below 2^width_bits",
+        ));
+    }
+    Ok(())
+}
 
-    fn validate(&self, at: &str) -> Result<()> {
-        pos(&format!("{at}.capacitance_f"), self.capacitance_f, 1e-9)?;
-        let n = &self.noise;
+impl raw::NoiseParams {
+    /// The noise source of model `self.model`; `at` is the JSON path of the pcmos section.
+    fn check(self, at: &str) -> Result<NoiseParams> {
+        let n = self;
         pos(&format!("{at}.noise.bandwidth_hz"), n.bandwidth_hz, 1e12)?;
-        match n.model {
+        let source = match n.model {
             NoiseModel::Rms => {
                 let v = n.rms_v.ok_or_else(|| {
                     Error::bad_input(format!(
@@ -618,6 +957,7 @@ impl PcmosParams {
                         )));
                     }
                 }
+                NoiseSource::Rms { rms_v: v }
             }
             NoiseModel::Thermal => {
                 if n.rms_v.is_some() {
@@ -625,30 +965,54 @@ impl PcmosParams {
                         "field `{at}.noise.rms_v`: not allowed for noise model `thermal` (σ is derived)"
                     )));
                 }
-                for (k, v, hi) in [
+                let mut got = [0.0; 3];
+                for (slot, (k, v, hi)) in got.iter_mut().zip([
                     ("gain", n.gain, 1e9),
                     ("resistance_ohm", n.resistance_ohm, 1e12),
                     ("temperature_k", n.temperature_k, 1000.0),
-                ] {
+                ]) {
                     let v = v.ok_or_else(|| {
                         Error::bad_input(format!(
                             "field `{at}.noise.{k}`: required for noise model `thermal`"
                         ))
                     })?;
                     pos(&format!("{at}.noise.{k}"), v, hi)?;
+                    *slot = v;
                 }
-                let s = self.sigma_v();
-                if !(s > 0.0 && s <= 10.0) {
-                    return Err(Error::out_of_range(
-                        &format!("{at}.noise (derived σ, V)"),
-                        s,
-                        "(0, 10] V",
-                    ));
+                let [gain, resistance_ohm, temperature_k] = got;
+                NoiseSource::Thermal {
+                    gain,
+                    resistance_ohm,
+                    temperature_k,
                 }
             }
+        };
+        let noise = NoiseParams {
+            source,
+            bandwidth_hz: n.bandwidth_hz,
+        };
+        if let NoiseSource::Thermal { .. } = noise.source {
+            let s = noise.sigma_v();
+            if !(s > 0.0 && s <= 10.0) {
+                return Err(Error::out_of_range(
+                    &format!("{at}.noise (derived σ, V)"),
+                    s,
+                    "(0, 10] V",
+                ));
+            }
         }
+        Ok(noise)
+    }
+}
+
+impl raw::PcmosParams {
+    /// The switch lane; `at` is the JSON path of this section.
+    fn check(self, at: &str) -> Result<PcmosParams> {
+        pos(&format!("{at}.capacitance_f"), self.capacitance_f, 1e-9)?;
+        let noise = self.noise.check(at)?;
+        let sigma_v = noise.sigma_v();
         pos(&format!("{at}.vdd_max_v"), self.vdd_max_v, 10.0)?;
-        match (self.vdd_v, self.target_p) {
+        let operating_point = match (self.vdd_v, self.target_p) {
             (Some(_), Some(_)) => {
                 return Err(Error::bad_input(format!(
                     "fields `{at}.vdd_v` and `{at}.target_p`: give exactly one, not both"
@@ -667,20 +1031,21 @@ impl PcmosParams {
                         &format!("(0, vdd_max_v = {}] V", self.vdd_max_v),
                     ));
                 }
+                OperatingPointSpec::Vdd(v)
             }
             (None, Some(p)) => {
                 check_keep_p(&format!("{at}.target_p"), p)?;
-                let vdd = crate::physics::vdd_for_p(p, self.sigma_v());
+                let vdd = crate::physics::vdd_for_p(p, sigma_v);
                 if vdd > self.vdd_max_v {
                     return Err(Error::bad_input(format!(
-                        "field `{at}.target_p`: value {p} needs Vdd = {vdd:.4} V with σ = {:.4} V, above vdd_max_v = {} V; valid: p ≤ {:.6}",
-                        self.sigma_v(),
+                        "field `{at}.target_p`: value {p} needs Vdd = {vdd:.4} V with σ = {sigma_v:.4} V, above vdd_max_v = {} V; valid: p ≤ {:.6}",
                         self.vdd_max_v,
-                        crate::physics::p_for_vdd(self.vdd_max_v, self.sigma_v())
+                        crate::physics::p_for_vdd(self.vdd_max_v, sigma_v)
                     )));
                 }
+                OperatingPointSpec::TargetP(p)
             }
-        }
+        };
         nonneg(&format!("{at}.latch_energy_j"), self.latch_energy_j, 1e-9)?;
         nonneg(
             &format!("{at}.noise_source_power_w"),
@@ -704,20 +1069,26 @@ impl PcmosParams {
             ));
         }
         nonneg(&format!("{at}.nonideal.offset_sigma_v"), ni.offset_sigma_v, 1.0)?;
-        if self.eval_mode == EvalMode::Fast && self.has_nonideality() {
+        let p = PcmosParams {
+            capacitance_f: self.capacitance_f,
+            noise,
+            operating_point,
+            vdd_max_v: self.vdd_max_v,
+            latch_energy_j: self.latch_energy_j,
+            noise_source_power_w: self.noise_source_power_w,
+            activity: self.activity,
+            function: self.function,
+            input_bit: self.input_bit,
+            nonideal: self.nonideal,
+            eval_mode: self.eval_mode,
+        };
+        if p.eval_mode == EvalMode::Fast && p.has_nonideality() {
             return Err(Error::bad_input(format!(
                 "field `{at}.eval_mode`: value \"fast\" needs i.i.d. noise, but a non-ideality is on \
                  (temporal_correlation, common_mode_fraction > 0 or offset_sigma_v > 0); valid: \"exact\" or \"auto\""
             )));
         }
-        Ok(())
-    }
-
-    /// True when any non-ideality that breaks i.i.d. noise is on.
-    pub fn has_nonideality(&self) -> bool {
-        self.nonideal.temporal_correlation
-            || self.nonideal.common_mode_fraction > 0.0
-            || self.nonideal.offset_sigma_v > 0.0
+        Ok(p)
     }
 }
 
@@ -740,11 +1111,12 @@ pub fn check_keep_p(path: &str, p: f64) -> Result<()> {
 /// - `lfsr`: the comparator makes p = T/2^k for an integer threshold T in [1, 2^k − 1], so
 ///   any p in (0, 1) that rounds to such a T (p = ½ exactly);
 /// - `software`: the host's RNG makes any p in (0, 1].
-pub fn check_keep_for(g: &MaskGenParams, path: &str, p: f64) -> Result<()> {
-    match g.kind {
-        GenKind::Pcmos => check_keep_p(path, p),
-        GenKind::Lfsr => {
-            let k = g.lfsr.as_ref().map_or(16, |l| l.compare_bits.clamp(1, 32));
+pub fn check_keep_for(g: &Generator, path: &str, p: f64) -> Result<()> {
+    match g {
+        Generator::Pcmos(_) => check_keep_p(path, p),
+        Generator::Lfsr(l) => {
+            // The clamp keeps the shift defined for a model changed in code and not re-checked.
+            let k = l.lfsr.compare_bits.clamp(1, 32);
             let scale = (1u64 << k) as f64;
             let t = (p * scale).round();
             if p.is_finite() && t >= 1.0 && t < scale {
@@ -761,7 +1133,7 @@ pub fn check_keep_for(g: &MaskGenParams, path: &str, p: f64) -> Result<()> {
                 ))
             }
         }
-        GenKind::Software => {
+        Generator::Software => {
             if p.is_finite() && p > 0.0 && p <= 1.0 {
                 Ok(())
             } else {
@@ -824,5 +1196,86 @@ fn int_range(path: &str, v: u32, lo: u32, hi: u32) -> Result<()> {
         Ok(())
     } else {
         Err(Error::out_of_range(path, v, &format!("[{lo}, {hi}]")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped() -> Vec<(String, HwModel)> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("hw-models");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        files.sort();
+        files
+            .into_iter()
+            .map(|p| (p.display().to_string(), HwModel::load(&p).unwrap()))
+            .collect()
+    }
+
+    #[test]
+    fn a_model_serialises_to_a_file_that_reads_back_as_the_same_model() {
+        let all = shipped();
+        let kinds: Vec<GenKind> = all.iter().map(|(_, m)| m.mask_generator.kind()).collect();
+        for k in [GenKind::Software, GenKind::Lfsr, GenKind::Pcmos] {
+            assert!(kinds.contains(&k), "no shipped file of kind {k:?}");
+        }
+        for (name, m) in all {
+            let text = serde_json::to_string(&m).unwrap();
+            let back = HwModel::from_json_str(&text, &name).unwrap();
+            assert_eq!(back, m, "{name}");
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            assert_eq!(v["format"], FORMAT);
+            assert_eq!(v["bus"].is_null(), m.mask_generator.coproc().is_none(), "{name}");
+        }
+    }
+
+    #[test]
+    fn each_variant_carries_what_its_file_gave() {
+        for (name, m) in shipped() {
+            let raw: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&name).unwrap()).unwrap();
+            let g = &raw["mask_generator"];
+            match &m.mask_generator {
+                Generator::Software => assert_eq!(g["kind"], "software"),
+                Generator::Lfsr(l) => {
+                    assert_eq!(g["lanes"], l.coproc.lanes);
+                    assert_eq!(g["lfsr"]["seed"], l.lfsr.seed);
+                    assert_eq!(raw["bus"]["width_bits"], l.coproc.bus.width_bits);
+                }
+                Generator::Pcmos(p) => {
+                    assert_eq!(g["lanes"], p.coproc.lanes);
+                    let pc = &g["pcmos"];
+                    match p.pcmos.operating_point {
+                        OperatingPointSpec::Vdd(v) => assert_eq!(pc["vdd_v"], v),
+                        OperatingPointSpec::TargetP(t) => assert_eq!(pc["target_p"], t),
+                    }
+                    match p.pcmos.noise.source {
+                        NoiseSource::Rms { rms_v } => assert_eq!(pc["noise"]["rms_v"], rms_v),
+                        NoiseSource::Thermal { gain, .. } => assert_eq!(pc["noise"]["gain"], gain),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_changed_in_code_is_checked_by_the_load_rules() {
+        let mut m = HwModel::default_model();
+        m.mask_generator.coproc_mut().unwrap().lanes = 0;
+        let e = m.validate().unwrap_err();
+        assert!(e.message.contains("field `mask_generator.lanes`: value 0"), "{e}");
+        let mut m = HwModel::default_model();
+        m.mask_generator.pcmos_mut().unwrap().operating_point = OperatingPointSpec::TargetP(0.5);
+        let e = m.validate().unwrap_err();
+        assert!(e.message.contains("mask_generator.pcmos.target_p"), "{e}");
+        // Dropping the coprocessor drops its bus with it: a valid software architecture.
+        let mut m = HwModel::default_model();
+        m.mask_generator = Generator::Software;
+        m.validate().unwrap();
     }
 }

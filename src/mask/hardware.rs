@@ -13,7 +13,7 @@ use super::source::{MaskBits, MaskSource};
 use crate::chip::ledger::Ledger;
 use crate::chip::soc::Soc;
 use crate::error::Result;
-use crate::hw::{GenKind, HwModel};
+use crate::hw::HwModel;
 use bitvec::domain::Domain;
 
 /// Mask bits from an architecture's coprocessor (see the module docs).
@@ -30,10 +30,7 @@ impl Hardware {
     pub fn new(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Hardware> {
         let soc =
             Soc::new(model, keep_p, seed).map_err(|e| e.context(format!("architecture `{}`", model.name)))?;
-        let lanes = match model.mask_generator.kind {
-            GenKind::Software => 1,
-            _ => model.mask_generator.lanes.unwrap_or(1),
-        };
+        let lanes = model.mask_generator.coproc().map_or(1, |c| c.lanes);
         Ok(Hardware {
             soc,
             lanes,

@@ -105,9 +105,9 @@ pub fn open_source(a: &SourceSpec) -> Result<OpenedSource> {
             let params = serde_json::json!({
                 "source": "hardware",
                 "hw_file": path.display().to_string(),
-                "kind": format!("{:?}", model.mask_generator.kind).to_lowercase(),
+                "kind": format!("{:?}", model.mask_generator.kind()).to_lowercase(),
                 "keep_p_requested": a.keep,
-                "coproc_clock_hz": model.mask_generator.clock_hz,
+                "coproc_clock_hz": model.mask_generator.coproc().map(|c| c.clock_hz),
                 "host_clock_hz": model.host.clock_hz,
             });
             let header = TraceHeader {

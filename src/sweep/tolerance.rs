@@ -168,7 +168,6 @@ pub struct Tolerance {
 
 /// The kind and level of a recorded setting's masks.
 fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
-    use crate::hw::GenKind;
     if !rec.hardware_masks() {
         let k = if rec.cfg.masks == "ideal" {
             Kind::Ideal
@@ -177,9 +176,9 @@ fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
         };
         return Ok((k, f64::NAN, rec.cfg.masks.clone()));
     }
-    if rec.model.mask_generator.kind != GenKind::Pcmos {
+    let Some(pcmos) = rec.model.mask_generator.pcmos() else {
         return Ok((Kind::Other, f64::NAN, rec.model.name.clone()));
-    }
+    };
     let r = crate::chip::resolved::resolve(&rec.model, Some(rec.cfg.keep))?;
     let p = r
         .pcmos
@@ -192,13 +191,7 @@ fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
     Ok(match on.iter().filter(|&&b| b).count() {
         0 => (Kind::None, 0.0, "0".into()),
         1 if on[0] => {
-            let b = rec
-                .model
-                .mask_generator
-                .pcmos
-                .as_ref()
-                .map(|x| x.noise.bandwidth_hz)
-                .unwrap_or(f64::NAN);
+            let b = pcmos.noise.bandwidth_hz;
             (
                 Kind::Correlation,
                 p.rho,

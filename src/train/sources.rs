@@ -11,7 +11,6 @@
 use super::acting::MaskPlan;
 use super::config::{MaskSpec, TrainConfig};
 use crate::error::Result;
-use crate::hw::GenKind;
 use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
 use crate::rng::bernoulli::DEFAULT_PRECISION_BITS;
 
@@ -54,8 +53,8 @@ pub fn build_source(plan: &MaskPlan, keep: f64, seed: u64) -> Result<Box<dyn Mas
 /// from lane i mod L of cycle ⌊i/L⌋); `None` when the bits have no lane structure (ideal,
 /// trace, the software generator).
 pub fn stream_lanes(plan: &MaskPlan) -> Option<u32> {
-    match (&plan.spec, plan.model.mask_generator.kind) {
-        (MaskSpec::Hw(_), GenKind::Pcmos | GenKind::Lfsr) => plan.model.mask_generator.lanes,
+    match &plan.spec {
+        MaskSpec::Hw(_) => plan.model.mask_generator.coproc().map(|c| c.lanes),
         _ => None,
     }
 }
