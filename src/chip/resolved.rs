@@ -231,11 +231,11 @@ fn without_nulls<S: serde::Serializer>(m: &HwModel, s: S) -> std::result::Result
     v.serialize(s)
 }
 
-/// Resolve a validated model. `keep_p`, if given, overrides the PCMOS operating point (Vdd is
+/// Resolve a model (validated when it loaded; one changed in code is re-checked by
+/// [`HwModel::validate`] first). `keep_p`, if given, overrides the PCMOS operating point (Vdd is
 /// chosen for that p; an error if it needs more than vdd_max_v) and sets the LFSR comparator's
 /// quantised p.
 pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
-    model.validate()?;
     if let Some(p) = keep_p {
         crate::hw::check_keep_for(&model.mask_generator, "--keep", p).map_err(Error::into_unservable)?;
     }
