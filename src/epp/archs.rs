@@ -69,7 +69,7 @@ pub fn file_stem(name: &str) -> String {
 /// runs it): PCMOS keeps the file's own operating point unless one is asked for; the LFSR and
 /// the software generator run at the asked p or the default.
 fn resolved_keep(model: &HwModel, keep: Option<f64>) -> Result<Option<f64>> {
-    Ok(match model.mask_generator.kind {
+    Ok(match model.mask_generator.kind() {
         GenKind::Pcmos => keep,
         _ => Some(crate::chip::coprocessor::resolve_keep_p(model, keep)?),
     })
