@@ -30,6 +30,8 @@ enum Cmd {
     Host(cli::host::Args),
     /// Train DDPG or TRPO with dropout masks from ideal, hardware or recorded sources.
     Train(Box<cli::train::Args>),
+    /// Replay a finished run's policy: returns and the qpos/qvel trajectory (`psoc eval RUN_DIR`).
+    Eval(cli::eval::Args),
     /// Exploration signature of mask sources on a trained policy (Δa variance, autocorrelation).
     Explore(cli::explore::Args),
     /// Grids of training runs: plan, run (here or as a Slurm array), status, report.
@@ -48,6 +50,7 @@ fn main() {
         Cmd::Masks(a) => cli::masks::run(a),
         Cmd::Host(a) => cli::host::run(a),
         Cmd::Train(a) => cli::train::run(a),
+        Cmd::Eval(a) => cli::eval::run(a),
         Cmd::Explore(a) => cli::explore::run(a),
         Cmd::Sweep(a) => cli::sweep::run(a),
         Cmd::Demo(a) => cli::demo::run(a),

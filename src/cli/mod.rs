@@ -4,6 +4,7 @@
 pub mod demo;
 pub mod env;
 pub mod epp;
+pub mod eval;
 pub mod explore;
 pub mod host;
 pub mod hw;

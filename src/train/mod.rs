@@ -13,6 +13,8 @@
 //! * [`hostlog`]: `host-formats.jsonl`, the host's formats, overflows and errors per epoch;
 //! * [`progress`]: progress.csv, written and read with the csv crate.
 //! * [`sources`]: one mask source from a `--masks` setting, with a run's constructors.
+//! * [`eval`]: a finished run's policy replayed (`psoc eval`): returns and the qpos/qvel path;
+//! * [`policy`]: a finished run's policy, loaded and checked against its config.json;
 //! * [`signature`]: the exploration signature of a mask source (`psoc explore`).
 //!
 //! Offers the CLI runs to start, resume and compare. Depends on `rl`, `host`, `nn`, `env`,
@@ -24,9 +26,11 @@ pub mod columns;
 pub mod config;
 pub mod epoch_ddpg;
 pub mod epoch_trpo;
+pub mod eval;
 pub mod flags;
 pub mod folders;
 pub mod hostlog;
+pub mod policy;
 pub mod progress;
 pub mod reporter;
 pub mod run;
