@@ -1,9 +1,10 @@
 //! One DDPG epoch of a run (rllab's `DDPG.train` loop body): `epoch_length` environment steps
 //! acting with OU noise through the acting path, a learner update per step once the pool is
 //! warm, the host's re-quantization every `requantize_every` updates, then the evaluation and
-//! the epoch's progress row (in [`super::columns::columns`] order).
+//! the epoch's progress row ([`DdpgRow`]).
 
 use super::config::MaskSpec;
+use super::rows::{ActingStats, DdpgRow, DdpgStats, EvalCounts};
 use super::run::{Learner, Run, derive_seed, stats, stream};
 use crate::error::{Error, Result};
 use crate::mask::{Ideal, MaskSource, StreamId};
@@ -14,7 +15,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 impl Run {
-    pub(super) fn ddpg_epoch(&mut self) -> Result<Vec<f64>> {
+    pub(super) fn ddpg_epoch(&mut self) -> Result<DdpgRow> {
         let e = self.epoch as u64;
         let seed = self.cfg.seed;
         let Learner::Ddpg { ddpg, .. } = &self.learner else {
@@ -117,39 +118,34 @@ impl Run {
         let n = st.n.max(1) as f64;
         let ns = st.samples.max(1) as f64;
         let nan_if = |v: f64| if st.n == 0 { f64::NAN } else { v };
-        Ok(vec![
-            self.epoch as f64,
-            self.epoch as f64,
-            m,
-            sd,
-            mx,
-            mn,
-            stats(&ev.discounted).0,
-            em,
-            esd,
-            emx,
-            emn,
-            es_returns.len() as f64,
-            nan_if(st.qf_loss_sum / n),
-            nan_if(st.policy_surr_sum / n),
-            nan_if(st.q_sum / ns),
-            nan_if(st.abs_q_sum / ns),
-            nan_if(st.y_sum / ns),
-            nan_if(st.abs_y_sum / ns),
-            nan_if(st.abs_qy_diff_sum / ns),
-            action_sum / p.epoch_length as f64,
-            pn,
-            qn,
-            self.env_steps as f64,
-            0.0,
-            ledger.energy_j(),
-            ledger.time_s(),
-            ledger.stall_fraction(),
-            sat as f64,
-            ledger.mask_energy_j(),
-            ledger.mask_time_s(),
-            ev.returns.len() as f64,
-            ev.steps as f64,
-        ])
+        let epoch = self.epoch as u64;
+        Ok(DdpgRow {
+            stats: DdpgStats {
+                epoch,
+                iteration: epoch,
+                average_return: m,
+                std_return: sd,
+                max_return: mx,
+                min_return: mn,
+                average_discounted_return: stats(&ev.discounted).0,
+                average_es_return: em,
+                std_es_return: esd,
+                max_es_return: emx,
+                min_es_return: emn,
+                num_es_trajs: es_returns.len() as u64,
+                average_q_loss: nan_if(st.qf_loss_sum / n),
+                average_policy_surr: nan_if(st.policy_surr_sum / n),
+                average_q: nan_if(st.q_sum / ns),
+                average_abs_q: nan_if(st.abs_q_sum / ns),
+                average_y: nan_if(st.y_sum / ns),
+                average_abs_y: nan_if(st.abs_y_sum / ns),
+                average_abs_qy_diff: nan_if(st.abs_qy_diff_sum / ns),
+                average_action: action_sum / p.epoch_length as f64,
+                policy_reg_param_norm: pn,
+                qfun_reg_param_norm: qn,
+            },
+            acting: ActingStats::new(self.env_steps, &ledger, sat),
+            eval: EvalCounts::new(ev.returns.len(), ev.steps),
+        })
     }
 }

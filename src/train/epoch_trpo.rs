@@ -1,8 +1,9 @@
 //! One TRPO iteration of a run (rllab's `BatchPolopt.train` loop body): sample whole paths to
 //! `batch_size` steps with the acting masks stored, fit the baseline, take the natural-gradient
 //! step with the stored masks replayed, then the optional deterministic evaluation and the
-//! iteration's progress row (in [`super::columns::columns`] order).
+//! iteration's progress row ([`TrpoRow`]).
 
+use super::rows::{ActingStats, EvalCounts, TrpoEvalReturns, TrpoRow, TrpoStats};
 use super::run::{Learner, Run, derive_seed, stats, stream};
 use crate::error::{Error, Result};
 use crate::rl::ddpg::{check_all_finite, scale_action};
@@ -12,7 +13,7 @@ use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 impl Run {
-    pub(super) fn trpo_epoch(&mut self) -> Result<Vec<f64>> {
+    pub(super) fn trpo_epoch(&mut self) -> Result<TrpoRow> {
         let e = self.epoch as u64;
         let seed = self.cfg.seed;
         let Learner::Trpo { trpo, .. } = &self.learner else {
@@ -144,39 +145,35 @@ impl Run {
         let policy = trpo.policy.mean.clone();
         let eval = self.evaluate(&policy, e, p.discount)?;
         let (em, esd, _, _) = stats(&eval.returns);
-        Ok(vec![
-            self.epoch as f64,
-            m,
-            sd,
-            mx,
-            mn,
-            stats(&disc).0,
-            paths.len() as f64,
-            ev,
-            ent,
-            ent.exp(),
-            avg_std,
-            us.loss_before,
-            us.loss_after,
-            us.mean_kl_before,
-            us.mean_kl,
-            us.loss_before - us.loss_after,
-            us_accepted as u8 as f64,
-            us.backtracks as f64,
-            action_sum / steps as f64,
-            self.env_steps as f64,
-            0.0,
-            ledger.energy_j(),
-            ledger.time_s(),
-            ledger.stall_fraction(),
-            sat as f64,
-            ledger.mask_energy_j(),
-            ledger.mask_time_s(),
-            em,
-            esd,
-            eval.returns.len() as f64,
-            eval.steps as f64,
-        ])
+        Ok(TrpoRow {
+            stats: TrpoStats {
+                iteration: self.epoch as u64,
+                average_return: m,
+                std_return: sd,
+                max_return: mx,
+                min_return: mn,
+                average_discounted_return: stats(&disc).0,
+                num_trajs: paths.len() as u64,
+                explained_variance: ev,
+                entropy: ent,
+                perplexity: ent.exp(),
+                average_policy_std: avg_std,
+                loss_before: us.loss_before,
+                loss_after: us.loss_after,
+                mean_kl_before: us.mean_kl_before,
+                mean_kl: us.mean_kl,
+                d_loss: us.loss_before - us.loss_after,
+                line_search_accepted: us_accepted as u8,
+                line_search_steps: us.backtracks as u64,
+                average_action: action_sum / steps as f64,
+            },
+            acting: ActingStats::new(self.env_steps, &ledger, sat),
+            eval_returns: TrpoEvalReturns {
+                eval_average_return: em,
+                eval_std_return: esd,
+            },
+            eval: EvalCounts::new(eval.returns.len(), eval.steps),
+        })
     }
 }
 

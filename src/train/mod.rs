@@ -4,7 +4,7 @@
 //! * [`run`]: one run from its settings to its folder (`config.json`, `progress.csv`,
 //!   checkpoints), exact resume, divergence stop, parallel seeds;
 //! * [`epoch_ddpg`], [`epoch_trpo`]: one epoch (iteration) of each algorithm;
-//! * [`columns`]: the schemas of `progress.csv`;
+//! * [`rows`]: the rows of `progress.csv`, one type per algorithm, whose fields make its header;
 //! * [`folders`]: the run folders of a multi-seed run or a comparison;
 //! * [`reporter`]: the progress bar or lines a run shows its user;
 //! * [`acting`]: the acting path (mask source, fixed-point or float actor, ledger);
@@ -19,7 +19,6 @@
 
 pub mod acting;
 pub mod calibration;
-pub mod columns;
 pub mod config;
 pub mod epoch_ddpg;
 pub mod epoch_trpo;
@@ -27,11 +26,12 @@ pub mod folders;
 pub mod hostlog;
 pub mod progress;
 pub mod reporter;
+pub mod rows;
 pub mod run;
 pub mod signature;
 pub mod sources;
 
-pub use columns::*;
 pub use config::{Algo, EvalSize, Evaluation, HostKind, MaskSpec, TrainConfig};
 pub use reporter::Reporter;
+pub use rows::{DdpgRow, EpochRow, TrpoRow, column, columns};
 pub use run::*;

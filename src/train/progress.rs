@@ -1,11 +1,14 @@
 //! `progress.csv`: rllab's column names plus ours, one row per epoch, rewritten atomically
-//! after every epoch (the file is small), so a kill never leaves a half-written row.
+//! after every epoch (the file is small), so a kill never leaves a half-written row. A row is a
+//! struct (`super::rows`); the file's header is its field names, both written by the csv crate.
 
 use crate::error::{Error, Result};
 use crate::report::write_atomic;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-/// Columns whose values depend on the wall clock (excluded from reproducibility checks).
+/// Columns whose values depend on the wall clock (excluded from reproducibility checks):
+/// `super::rows::ActingStats::wall_seconds` (its test checks that every row has them).
 pub const WALL_CLOCK_COLUMNS: [&str; 1] = ["WallSeconds"];
 
 /// The progress table of a run.
@@ -13,24 +16,28 @@ pub const WALL_CLOCK_COLUMNS: [&str; 1] = ["WallSeconds"];
 pub struct Progress {
     path: PathBuf,
     header: Vec<String>,
-    rows: Vec<Vec<f64>>,
+    /// Each row's fields, as the file holds them.
+    rows: Vec<Vec<String>>,
 }
 
 impl Progress {
     /// A new, empty table at `path` with these columns.
-    pub fn new(path: &Path, header: &[&str]) -> Progress {
+    pub fn new<S: AsRef<str>>(path: &Path, header: &[S]) -> Progress {
         Progress {
             path: path.to_path_buf(),
-            header: header.iter().map(|s| s.to_string()).collect(),
+            header: header.iter().map(|s| s.as_ref().to_string()).collect(),
             rows: Vec::new(),
         }
     }
 
     /// Reopen a table for a resumed run, keeping its first `keep_rows` rows (those the
     /// checkpoint covers; later ones are recomputed). Its header must be this run's columns.
-    pub fn reopen(path: &Path, header: &[&str], keep_rows: usize) -> Result<Progress> {
+    /// The kept rows are written back as a row's values are ([`fmt_value`]), which for a
+    /// file psoc wrote is the text it holds.
+    pub fn reopen<S: AsRef<str>>(path: &Path, header: &[S], keep_rows: usize) -> Result<Progress> {
+        let want: Vec<&str> = header.iter().map(AsRef::as_ref).collect();
         let (found, mut rows) = read(path)?;
-        check_header(path, &found, header)?;
+        check_header(path, &found, &want)?;
         if rows.len() < keep_rows {
             return Err(Error::bad_input(format!(
                 "{}: holds {} rows but the checkpoint covers {keep_rows} epochs",
@@ -41,15 +48,27 @@ impl Progress {
         rows.truncate(keep_rows);
         Ok(Progress {
             path: path.to_path_buf(),
-            header: header.iter().map(|s| s.to_string()).collect(),
-            rows,
+            header: want.iter().map(|s| s.to_string()).collect(),
+            rows: rows
+                .iter()
+                .map(|r| r.iter().map(|v| fmt_value(*v)).collect())
+                .collect(),
         })
     }
 
-    /// Append a row (values in header order) and rewrite the file.
-    pub fn push(&mut self, values: &[f64]) -> Result<()> {
-        debug_assert_eq!(values.len(), self.header.len());
-        self.rows.push(values.to_vec());
+    /// Append a row and rewrite the file. The row's header (its field names) must be the
+    /// table's.
+    pub fn push<R: Serialize>(&mut self, row: &R) -> Result<()> {
+        let (header, values) = encode(row)?;
+        if header != self.header {
+            return Err(Error::internal(format!(
+                "{}: a row with the columns {} in a table with the columns {}",
+                self.path.display(),
+                header.join(","),
+                self.header.join(",")
+            )));
+        }
+        self.rows.push(values);
         self.write()
     }
 
@@ -61,7 +80,7 @@ impl Progress {
         let io = |e: csv::Error| Error::internal(format!("{}: {e}", self.path.display()));
         w.write_record(&self.header).map_err(io)?;
         for r in &self.rows {
-            w.write_record(r.iter().map(|v| fmt_value(*v))).map_err(io)?;
+            w.write_record(r).map_err(io)?;
         }
         let bytes = w
             .into_inner()
@@ -74,7 +93,10 @@ impl Progress {
         let Some(i) = self.header.iter().position(|h| h == name) else {
             return f64::NAN;
         };
-        self.rows.last().map_or(f64::NAN, |r| r[i])
+        self.rows
+            .last()
+            .and_then(|r| r[i].parse().ok())
+            .unwrap_or(f64::NAN)
     }
 
     /// Rows written.
@@ -88,10 +110,48 @@ impl Progress {
     }
 }
 
+/// A row's header and values as the csv crate writes them: the header is the row's field
+/// names (serde's renames applied; a tuple of structs gives their fields in turn), the values
+/// its fields. A row without field names (a number, a list of them) is an error.
+pub fn encode<R: Serialize>(row: &R) -> Result<(Vec<String>, Vec<String>)> {
+    let bad = |e: &dyn std::fmt::Display| Error::internal(format!("progress row: {e}"));
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(true)
+        .from_writer(Vec::new());
+    w.serialize(row).map_err(|e| bad(&e))?;
+    let bytes = w.into_inner().map_err(|e| bad(&e))?;
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(bytes.as_slice());
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| bad(&e))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let values = match r.records().next() {
+        Some(rec) => rec.map_err(|e| bad(&e))?.iter().map(String::from).collect(),
+        None => return Err(bad(&"the row has no field names to make a header of")),
+    };
+    Ok((header, values))
+}
+
+/// The column names of a row: its header as [`encode`] makes it.
+pub fn header_of<R: Serialize>(row: &R) -> Result<Vec<String>> {
+    Ok(encode(row)?.0)
+}
+
 /// Shortest text that parses back to the same f64 (Rust's `{}` is round-trip exact); NaN
 /// as `nan` (what rllab's CSV logger writes for an empty statistic).
 pub fn fmt_value(v: f64) -> String {
     if v.is_nan() { "nan".into() } else { format!("{v}") }
+}
+
+/// An `f64` field of a row as progress.csv writes it (`#[serde(serialize_with = "value")]`):
+/// [`fmt_value`], since the csv crate's own float text (ryu: `3.0`, `NaN`, `1e-7`) is not the
+/// file's.
+pub fn value<S: serde::Serializer>(v: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(&fmt_value(*v))
 }
 
 /// An error unless `found` is exactly `want`, naming the file and the first column that differs.
@@ -157,19 +217,50 @@ pub fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
 mod tests {
     use super::*;
 
+    /// A row of three columns, one renamed.
+    #[derive(Serialize)]
+    struct Small {
+        #[serde(rename = "Epoch")]
+        epoch: u64,
+        #[serde(rename = "AverageReturn", serialize_with = "value")]
+        average_return: f64,
+        #[serde(rename = "EnvSteps")]
+        env_steps: u64,
+    }
+
     #[test]
     fn a_header_that_does_not_match_names_the_file_and_the_column() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("progress.csv");
-        let mut t = Progress::new(&p, &["Epoch", "AverageReturn", "EnvSteps"]);
-        t.push(&[0.0, f64::NAN, 1000.0]).unwrap();
-        t.push(&[1.0, 12.5, 2000.0]).unwrap();
+        let cols = header_of(&Small {
+            epoch: 0,
+            average_return: 0.0,
+            env_steps: 0,
+        })
+        .unwrap();
+        assert_eq!(cols, ["Epoch", "AverageReturn", "EnvSteps"]);
+        let mut t = Progress::new(&p, &cols);
+        t.push(&Small {
+            epoch: 0,
+            average_return: f64::NAN,
+            env_steps: 1000,
+        })
+        .unwrap();
+        t.push(&Small {
+            epoch: 1,
+            average_return: 12.5,
+            env_steps: 2000,
+        })
+        .unwrap();
+        assert_eq!(t.last_value("AverageReturn"), 12.5);
+        assert!(t.last_value("NoSuchColumn").is_nan());
         assert_eq!(
             std::fs::read_to_string(&p).unwrap(),
             "Epoch,AverageReturn,EnvSteps\n0,nan,1000\n1,12.5,2000\n"
         );
         let r = Progress::reopen(&p, &["Epoch", "AverageReturn", "EnvSteps"], 1).unwrap();
         assert_eq!(r.len(), 1);
+        assert!(r.last_value("AverageReturn").is_nan());
         let e = Progress::reopen(&p, &["Epoch", "MaxReturn", "EnvSteps"], 1).unwrap_err();
         assert!(
             e.message.contains("progress.csv")
@@ -184,6 +275,18 @@ mod tests {
         );
         let e = Progress::reopen(&p, &["Epoch", "AverageReturn", "EnvSteps"], 3).unwrap_err();
         assert!(e.message.contains("holds 2 rows"), "{e}");
+        // A row of other columns does not go into the table.
+        let mut other = Progress::new(&p, &["Epoch", "EnvSteps"]);
+        let e = other
+            .push(&Small {
+                epoch: 2,
+                average_return: 1.0,
+                env_steps: 3000,
+            })
+            .unwrap_err();
+        assert!(e.message.contains("Epoch,AverageReturn,EnvSteps"), "{e}");
+        // Nor does a row without field names.
+        assert!(encode(&[1.0, 2.0]).is_err());
         std::fs::write(&p, "Epoch,AverageReturn\n0,abc\n").unwrap();
         let e = read(&p).unwrap_err();
         assert!(

@@ -37,11 +37,11 @@
 
 use super::acting::{Acting, MaskPlan};
 use super::calibration::Calibration;
-use super::columns::columns;
 use super::config::{Algo, EvalSize, HostKind, MaskSpec, TrainConfig};
 use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
 use super::reporter::Reporter;
+use super::rows::{EpochRow, column, columns};
 use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::hw::FormatMode;
@@ -294,7 +294,7 @@ impl Run {
                 baseline: LinearFeatureBaseline::new(od),
             },
         };
-        let cols = columns(cfg.algo);
+        let cols = columns(cfg.algo)?;
         let calibration = (cfg.host_kind() == HostKind::Fixed
             && plan.model.host.fixed_point.mode == FormatMode::Auto)
             .then(|| Calibration::new(od, plan.model.host.fixed_point.calibration_samples as usize));
@@ -499,22 +499,20 @@ impl Run {
     }
 
     fn train_to_end(&mut self, rep: &Reporter) -> Result<RunSummary> {
-        let mut last_ret = self.progress.last_value("AverageReturn");
+        let mut last_ret = self.progress.last_value(column::AVERAGE_RETURN);
         while self.epoch < self.cfg.epochs {
             let t0 = Instant::now();
             let steps0 = self.env_steps;
             let row = match self.cfg.algo {
-                Algo::Ddpg => self.ddpg_epoch(),
-                Algo::Trpo => self.trpo_epoch(),
+                Algo::Ddpg => self.ddpg_epoch().map(EpochRow::Ddpg),
+                Algo::Trpo => self.trpo_epoch().map(EpochRow::Trpo),
             };
             let mut row = row.map_err(|e| self.diverged(e))?;
             let dt = t0.elapsed().as_secs_f64();
             self.wall_s += dt;
-            let cols = columns(self.cfg.algo);
-            let wi = cols.iter().position(|c| *c == "WallSeconds").unwrap();
-            row[wi] = self.wall_s;
+            row.acting_mut().wall_seconds = self.wall_s;
             // Epochs without an evaluation leave DDPG's AverageReturn NaN: report the last one.
-            let ret = row[cols.iter().position(|c| *c == "AverageReturn").unwrap()];
+            let ret = row.average_return();
             if ret.is_finite() || last_ret.is_nan() {
                 last_ret = ret;
             }
