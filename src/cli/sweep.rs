@@ -83,7 +83,7 @@ pub enum Cmd {
         #[arg(long, value_name = "AXIS=VALUE,…", value_delimiter = ',', value_parser = axis_value)]
         control: Vec<(String, String)>,
         /// The progress.csv column. Default AverageReturn.
-        #[arg(long, default_value = "AverageReturn")]
+        #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
         column: String,
         /// Epochs at the end averaged into a run's final value. Default 10.
         #[arg(long, default_value_t = 10)]
@@ -144,7 +144,7 @@ pub enum Cmd {
         #[arg(long)]
         metric: Vec<String>,
         /// The progress.csv column scored. Default AverageReturn.
-        #[arg(long, default_value = "AverageReturn")]
+        #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
         column: String,
         /// δ as a fraction of the control's mean. Default 0.15.
         #[arg(long, default_value_t = 0.15)]
@@ -527,7 +527,7 @@ pub fn run(a: &Args) -> Result<()> {
             let column = column
                 .clone()
                 .or(d.map(|d| d.column.clone()))
-                .unwrap_or_else(|| "AverageReturn".into());
+                .unwrap_or_else(|| crate::train::column::AVERAGE_RETURN.into());
             let (settings, ctrl) = report::plan_settings(&p, &control)?;
             let ctrl = ctrl.ok_or_else(|| missing("control"))?;
             let t = crate::sweep::power::plan_seeds(&settings, ctrl, &column, metric, delta, *alpha, *power)?;

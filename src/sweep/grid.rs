@@ -130,7 +130,7 @@ pub const SPENDING: [&str; 2] = ["obrien-fleming", "pocock"];
 pub const MAX_SEEDS: usize = 10_000;
 
 fn default_column() -> String {
-    "AverageReturn".into()
+    crate::train::column::AVERAGE_RETURN.into()
 }
 fn default_alpha() -> f64 {
     0.05

@@ -25,7 +25,7 @@ use super::report::{Setting, facets, plan_settings};
 use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
-use crate::train::progress;
+use crate::train::{column as col, progress};
 use serde::Serialize;
 use std::path::Path;
 
@@ -168,16 +168,16 @@ fn read_curve(dir: &Path, column: &str) -> Result<Curve> {
             h.join(", ")
         ))
     })?;
-    let prefix = column.strip_suffix("AverageReturn").unwrap_or("");
+    let prefix = column.strip_suffix(col::AVERAGE_RETURN).unwrap_or("");
     // TRPO's AverageReturn is its sampled paths' (the header has TRPO's NumTrajs).
-    let sampled = column == "AverageReturn" && h.iter().any(|c| c == "NumTrajs");
+    let sampled = column == col::AVERAGE_RETURN && h.iter().any(|c| c == col::NUM_TRAJS);
     Ok(Curve {
         evaluated: !sampled,
         value,
         sd: get(&column.replacen("Average", "Std", 1)),
-        trajs: get(&format!("{prefix}EvalNumTrajs")).or_else(|| get("EvalNumTrajs")),
-        eval_steps: get("EvalEnvSteps"),
-        env_steps: get("EnvSteps")
+        trajs: get(&format!("{prefix}{}", col::EVAL_NUM_TRAJS)).or_else(|| get(col::EVAL_NUM_TRAJS)),
+        eval_steps: get(col::EVAL_ENV_STEPS),
+        env_steps: get(col::ENV_STEPS)
             .and_then(|v| v.last().copied())
             .unwrap_or(f64::NAN),
     })

@@ -18,7 +18,7 @@ use super::state::{State, state};
 use super::stats::{self, Interval, Welch};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num, eng_sig};
-use crate::train::progress;
+use crate::train::{column, progress};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -119,11 +119,11 @@ fn read_run(dir: &Path, column: &str) -> Result<RunData> {
     let nan = || vec![f64::NAN; rows.len()];
     Ok(RunData {
         col,
-        steps: get("EnvSteps").unwrap_or_else(nan),
-        energy: get("acting_energy_j").unwrap_or_else(nan),
-        time: get("acting_time_s").unwrap_or_else(nan),
-        mask_energy: get("acting_mask_energy_j").unwrap_or_else(nan),
-        mask_time: get("acting_mask_time_s").unwrap_or_else(nan),
+        steps: get(column::ENV_STEPS).unwrap_or_else(nan),
+        energy: get(column::ACTING_ENERGY_J).unwrap_or_else(nan),
+        time: get(column::ACTING_TIME_S).unwrap_or_else(nan),
+        mask_energy: get(column::ACTING_MASK_ENERGY_J).unwrap_or_else(nan),
+        mask_time: get(column::ACTING_MASK_TIME_S).unwrap_or_else(nan),
     })
 }
 
