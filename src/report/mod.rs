@@ -1,5 +1,6 @@
 //! Report output: engineering notation for human tables, CSV and JSON twins, atomic file
-//! writes, and the Γ-vs-flux SVG plot (the analogue of the paper's Figure 5).
+//! writes, and the SVG figures (the Γ-vs-flux plot, the analogue of the paper's Figure 5; line
+//! plots; curves with bands).
 //!
 //! Conventions (docs/design.md §5): SI base units with the unit in every column or key name; human
 //! tables print three significant digits with an SI prefix, so no non-zero value is ever shown

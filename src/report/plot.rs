@@ -1,5 +1,5 @@
-//! SVG plots (plotters, SVG backend): the Γ-vs-flux figure (the analogue of the paper's Figure 5)
-//! and plain line plots.
+//! SVG plots (plotters, SVG backend): the Γ-vs-flux figure (the analogue of the paper's Figure 5),
+//! plain line plots, and mean curves with their bands (learning curves over seeds).
 
 use super::format::eng;
 use crate::error::{Error, Result};
@@ -264,4 +264,157 @@ pub fn lines_svg(lines: &[Line], title: &str, x_desc: &str, y_desc: &str) -> Res
         root.present().map_err(|e| err(e.to_string()))?;
     }
     Ok(s)
+}
+
+/// One named curve of a [`bands_svg`] plot: a mean per x and the half-width of the band
+/// around it (e.g. a column's mean over seeds per epoch with its 95% interval).
+#[derive(Debug, Clone)]
+pub struct Band {
+    /// Legend label.
+    pub name: String,
+    /// (x, mean, half-width) per point; a NaN half-width (one run) draws no band there.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// Mean lines with translucent bands around them, on linear axes whose x runs from `x_from`
+/// (e.g. 1 for epochs, 0 for environment steps) to the largest x, at least `x_from + 1`.
+/// Errors carry no figure name (the caller adds its context).
+pub fn bands_svg(bands: &[Band], title: &str, x_desc: &str, y_desc: &str, x_from: f64) -> Result<String> {
+    use plotters::prelude::*;
+    let err = |e: String| Error::internal(e);
+    let edge = |&(_, m, h): &(f64, f64, f64)| {
+        let h = if h.is_nan() { 0.0 } else { h };
+        (m - h, m + h)
+    };
+    let (mut lo, mut hi, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY, x_from + 1.0);
+    for p in bands.iter().flat_map(|b| b.points.iter()) {
+        let (a, b) = edge(p);
+        if a.is_finite() && b.is_finite() {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        if p.0.is_finite() {
+            xmax = xmax.max(p.0);
+        }
+    }
+    if !lo.is_finite() {
+        return Err(err("no finite points".into()));
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, (960, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x_from..xmax, (lo - pad)..(hi + pad))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .x_label_formatter(&|x| eng(*x, ""))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (i, b) in bands.iter().enumerate() {
+            let col = colour(i);
+            // The band's outline: its upper edge forward, its lower edge back.
+            let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, edge(p).1)).collect();
+            poly.extend(b.points.iter().rev().map(|p| (p.0, edge(p).0)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.15).filled())))
+                .map_err(|e| err(e.to_string()))?;
+            chart
+                .draw_series(LineSeries::new(
+                    b.points.iter().map(|p| (p.0, p.1)),
+                    col.stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?
+                .label(b.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The element names of `svg` if it is well-formed XML with an `<svg>` root (every tag
+    /// closed in order, attributes quoted), else what is wrong. Enough to tell a broken figure
+    /// without an XML parser in the dependencies.
+    fn elements(svg: &str) -> std::result::Result<Vec<String>, String> {
+        let (mut open, mut names) = (Vec::<String>::new(), Vec::new());
+        let mut rest = svg;
+        while let Some(i) = rest.find('<') {
+            let j = rest[i..].find('>').ok_or("unclosed tag")? + i;
+            let tag = &rest[i + 1..j];
+            rest = &rest[j + 1..];
+            if let Some(name) = tag.strip_prefix('/') {
+                match open.pop() {
+                    Some(o) if o == name => continue,
+                    o => return Err(format!("</{name}> closes {o:?}")),
+                }
+            }
+            let name: String = tag.chars().take_while(|c| c.is_alphanumeric()).collect();
+            if name.is_empty() || tag.matches('"').count() % 2 == 1 {
+                return Err(format!("bad tag <{tag}>"));
+            }
+            if open.is_empty() && !names.is_empty() {
+                return Err(format!("<{name}> after the root closed"));
+            }
+            if !tag.ends_with('/') {
+                open.push(name.clone());
+            }
+            names.push(name);
+        }
+        match (names.first().map(String::as_str), open.is_empty()) {
+            (Some("svg"), true) => Ok(names),
+            _ => Err(format!("root {:?}, left open {open:?}", names.first())),
+        }
+    }
+
+    fn count(names: &[String], name: &str) -> usize {
+        names.iter().filter(|n| *n == name).count()
+    }
+
+    #[test]
+    fn the_well_formedness_check_sees_broken_svg() {
+        assert!(elements("<svg><rect/><text>a</text></svg>").is_ok());
+        assert!(elements("<svg><text>a</svg>").is_err());
+        assert!(elements("<svg><rect x=\"1/></svg>").is_err());
+        assert!(elements("<rect/>").is_err());
+    }
+
+    #[test]
+    fn bands_draw_one_band_and_one_line_per_curve() {
+        let band = |name: &str, off: f64, h: f64| Band {
+            name: name.into(),
+            points: (1..=5).map(|e| (e as f64, off + e as f64, h)).collect(),
+        };
+        // The third curve has one run: no interval, so its band is its line.
+        let bands = [
+            band("a (n = 5)", 0.0, 0.5),
+            band("b (n = 5)", 2.0, 1.0),
+            band("c (n = 1)", 4.0, f64::NAN),
+        ];
+        let svg = bands_svg(&bands, "curves", "epoch", "return", 1.0).unwrap();
+        let names = elements(&svg).unwrap();
+        assert_eq!(count(&names, "polygon"), 3);
+        for b in &bands {
+            assert!(svg.contains(&b.name), "legend lacks {}", b.name);
+        }
+        let nan = [Band {
+            name: "x".into(),
+            points: vec![(1.0, f64::NAN, 1.0)],
+        }];
+        let e = bands_svg(&nan, "t", "x", "y", 1.0).unwrap_err();
+        assert_eq!(e.message, "no finite points");
+    }
 }

@@ -17,6 +17,7 @@ use super::plan::{Plan, setting_label};
 use super::state::{State, state};
 use super::stats::{self, Interval, Welch};
 use crate::error::{Error, Result};
+use crate::report::plot::{Band, bands_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
 use crate::train::{column, progress};
 use serde::Serialize;
@@ -487,82 +488,27 @@ impl Report {
     }
 }
 
-/// Mean lines with translucent 95% bands, against epochs or environment steps.
+/// Mean lines with translucent 95% bands, against epochs or environment steps
+/// ([`crate::report::plot::bands_svg`]).
 pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -> Result<String> {
-    use plotters::prelude::*;
-    let err = |e: String| Error::internal(format!("learning-curve plot: {e}"));
-    let xs = |c: &Curve| -> Vec<f64> {
-        if by_steps {
-            c.env_steps.clone()
-        } else {
-            (1..=c.mean.len()).map(|e| e as f64).collect()
-        }
+    let bands: Vec<Band> = curves
+        .iter()
+        .map(|c| Band {
+            name: format!("{} (n = {})", c.label, c.n),
+            points: (0..c.mean.len())
+                .map(|e| {
+                    let x = if by_steps { c.env_steps[e] } else { (e + 1) as f64 };
+                    (x, c.mean[e], c.half_width[e])
+                })
+                .collect(),
+        })
+        .collect();
+    let (x_desc, x_from) = if by_steps {
+        ("environment steps", 0.0)
+    } else {
+        ("epoch", 1.0)
     };
-    let band = |c: &Curve, e: usize| {
-        let h = if c.half_width[e].is_nan() {
-            0.0
-        } else {
-            c.half_width[e]
-        };
-        (c.mean[e] - h, c.mean[e] + h)
-    };
-    let (mut lo, mut hi, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY, 1.0f64);
-    for c in curves {
-        for (e, x) in xs(c).iter().enumerate() {
-            let (a, b) = band(c, e);
-            if a.is_finite() && b.is_finite() {
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-            if x.is_finite() {
-                xmax = xmax.max(*x);
-            }
-        }
-    }
-    if !lo.is_finite() {
-        return Err(err("no finite points".into()));
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9);
-    let mut s = String::new();
-    {
-        let root = SVGBackend::with_string(&mut s, (960, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let x0 = if by_steps { 0.0 } else { 1.0 };
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..xmax.max(x0 + 1.0), (lo - pad)..(hi + pad))
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc(if by_steps { "environment steps" } else { "epoch" })
-            .y_desc(y_desc)
-            .x_label_formatter(&|x| crate::report::eng(*x, ""))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        for (i, c) in curves.iter().enumerate() {
-            let col = crate::report::plot::colour(i);
-            let x = xs(c);
-            let mut poly: Vec<(f64, f64)> = (0..c.mean.len()).map(|e| (x[e], band(c, e).1)).collect();
-            poly.extend((0..c.mean.len()).rev().map(|e| (x[e], band(c, e).0)));
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.15).filled())))
-                .map_err(|e| err(e.to_string()))?;
-            chart
-                .draw_series(LineSeries::new(
-                    (0..c.mean.len()).map(|e| (x[e], c.mean[e])),
-                    col.stroke_width(2),
-                ))
-                .map_err(|e| err(e.to_string()))?
-                .label(format!("{} (n = {})", c.label, c.n))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
-        }
-        crate::report::plot::legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
-        root.present().map_err(|e| err(e.to_string()))?;
-    }
-    Ok(s)
+    bands_svg(&bands, title, x_desc, y_desc, x_from).map_err(|e| e.context("learning-curve plot"))
 }
 
 impl super::study::Study for Report {
