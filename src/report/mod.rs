@@ -1,6 +1,6 @@
 //! Report output: engineering notation for human tables, CSV and JSON twins, atomic file
 //! writes, and the SVG figures (the Γ-vs-flux plot, the analogue of the paper's Figure 5; line
-//! plots; curves with bands).
+//! plots; curves with bands; error-bar panels).
 //!
 //! Conventions (docs/design.md §5): SI base units with the unit in every column or key name; human
 //! tables print three significant digits with an SI prefix, so no non-zero value is ever shown

@@ -1,7 +1,9 @@
 //! SVG plots (plotters, SVG backend): the Γ-vs-flux figure (the analogue of the paper's Figure 5),
-//! plain line plots, and mean curves with their bands (learning curves over seeds).
+//! plain line plots, mean curves with their bands (learning curves over seeds), and panels of
+//! points with error bars (the sweep studies' fronts and tolerance levels). Every figure of the
+//! crate is drawn here, so the rooms above hand over data, not drawing calls.
 
-use super::format::eng;
+use super::format::{eng, eng_sig};
 use crate::error::{Error, Result};
 
 /// Draw `chart`'s legend the way psoc's line and point figures do: a white box, 80 % opaque,
@@ -342,6 +344,234 @@ pub fn bands_svg(bands: &[Band], title: &str, x_desc: &str, y_desc: &str, x_from
     Ok(s)
 }
 
+/// A point with a vertical error bar in an [`error_bars_svg`] panel (e.g. a setting's mean
+/// final return with its 95% interval).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarPoint {
+    pub x: f64,
+    pub y: f64,
+    /// Half-width of the bar; a non-finite one (a single seed) draws no bar.
+    pub half_width: f64,
+    /// Drawn with a larger marker (e.g. a point on a front).
+    pub emphasized: bool,
+    /// Circled in red (e.g. a level whose bits fail a test); [`BarPanel::rings`] says what a
+    /// ring means.
+    pub ringed: bool,
+    /// Text at the marker (e.g. the keep rate), if any.
+    pub text: Option<String>,
+}
+
+/// The points of one colour (the i-th series is [`colour`]`(i)`) and their legend label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarSeries {
+    pub name: String,
+    pub points: Vec<BarPoint>,
+}
+
+/// How a panel draws its x values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum XScale {
+    /// As they are.
+    Linear,
+    /// On a log scale, labelled in engineering notation with this unit (only x > 0 drawn). The
+    /// axis is log10 x drawn linear: plotters' log axis labels nothing when every point is in
+    /// one decade, which a study's energies often are.
+    Log(&'static str),
+}
+
+/// One panel of an [`error_bars_svg`] figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BarPanel {
+    pub x_desc: String,
+    pub y_desc: String,
+    pub x_scale: XScale,
+    /// A horizontal band across the panel, (label, low, high) (e.g. the control's interval).
+    pub reference: Option<(String, f64, f64)>,
+    /// A grey line through these points, in x order, with its label (e.g. a front).
+    pub line: Option<(String, Vec<(f64, f64)>)>,
+    pub series: Vec<BarSeries>,
+    /// The legend label of the red rings, if the panel has a meaning for them (shown even when
+    /// no point is ringed, so that a reader sees that none is).
+    pub rings: Option<String>,
+    pub legend_at: Corner,
+}
+
+/// A corner of a panel, where its legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Corner {
+    UpperLeft,
+    UpperRight,
+    LowerLeft,
+    LowerRight,
+}
+
+impl From<Corner> for plotters::chart::SeriesLabelPosition {
+    fn from(c: Corner) -> Self {
+        use plotters::chart::SeriesLabelPosition as P;
+        match c {
+            Corner::UpperLeft => P::UpperLeft,
+            Corner::UpperRight => P::UpperRight,
+            Corner::LowerLeft => P::LowerLeft,
+            Corner::LowerRight => P::LowerRight,
+        }
+    }
+}
+
+/// Points with vertical error bars, one panel beside the other, under one title, on a canvas
+/// of `size` pixels. The panels share the y range, so that one value sits at one height in
+/// each. Points with a non-finite coordinate (or x ≤ 0 on a log scale) are left out; a panel
+/// left without points stays blank. Errors carry no figure name (the caller adds its context).
+pub fn error_bars_svg(panels: &[BarPanel], title: &str, size: (u32, u32)) -> Result<String> {
+    use plotters::prelude::*;
+    let err = |e: String| Error::internal(e);
+    // Each panel's points in drawing coordinates (x through the panel's scale).
+    let to_x = |scale: XScale, x: f64| match scale {
+        XScale::Linear => x.is_finite().then_some(x),
+        XScale::Log(_) => (x > 0.0 && x.is_finite()).then(|| x.log10()),
+    };
+    let bar = |p: &BarPoint| {
+        let h = if p.half_width.is_finite() {
+            p.half_width
+        } else {
+            0.0
+        };
+        (p.y - h, p.y + h)
+    };
+    type Drawn<'a> = Vec<Vec<(f64, &'a BarPoint)>>;
+    let drawn: Vec<Drawn> = panels
+        .iter()
+        .map(|panel| {
+            panel
+                .series
+                .iter()
+                .map(|s| {
+                    s.points
+                        .iter()
+                        .filter(|p| p.y.is_finite())
+                        .filter_map(|p| Some((to_x(panel.x_scale, p.x)?, p)))
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (panel, series) in panels.iter().zip(&drawn) {
+        let bands = panel.reference.iter().map(|r| (r.1, r.2));
+        for (a, b) in series.iter().flatten().map(|(_, p)| bar(p)).chain(bands) {
+            y0 = y0.min(a);
+            y1 = y1.max(b);
+        }
+    }
+    if !(y0.is_finite() && y1.is_finite()) {
+        return Err(err("no finite points".into()));
+    }
+    let pad = ((y1 - y0) * 0.06).max(1e-9);
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let root = root
+            .titled(title, ("sans-serif", 20))
+            .map_err(|e| err(e.to_string()))?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for ((area, panel), series) in areas.iter().zip(panels).zip(&drawn) {
+            let xs = || series.iter().flatten().map(|(x, _)| *x);
+            let (lo, hi) = xs().fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| {
+                (a.0.min(x), a.1.max(x))
+            });
+            if !lo.is_finite() {
+                continue;
+            }
+            let (x0, x1) = match panel.x_scale {
+                // Half a decade either side at least, so that a lone point gets labels.
+                XScale::Log(_) => {
+                    let (mid, half) = (0.5 * (lo + hi), (0.5 * (hi - lo) + 0.15).max(0.5));
+                    (mid - half, mid + half)
+                }
+                XScale::Linear => {
+                    let w = (hi - lo).max(hi.abs() * 1e-3).max(1e-12);
+                    (lo - 0.06 * w, hi + 0.06 * w)
+                }
+            };
+            let mut chart = ChartBuilder::on(area)
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+                .map_err(|e| err(e.to_string()))?;
+            let unit = match panel.x_scale {
+                XScale::Log(unit) => Some(unit),
+                XScale::Linear => None,
+            };
+            let log_label = |x: &f64| eng_sig(10f64.powf(*x), unit.unwrap_or(""), 3);
+            let mut mesh = chart.configure_mesh();
+            mesh.x_desc(panel.x_desc.as_str()).y_desc(panel.y_desc.as_str());
+            if unit.is_some() {
+                mesh.x_label_formatter(&log_label).x_labels(6);
+            }
+            mesh.draw().map_err(|e| err(e.to_string()))?;
+            if let Some((name, a, b)) = &panel.reference {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x0, *a), (x1, *b)],
+                        BLACK.mix(0.08).filled(),
+                    )))
+                    .map_err(|e| err(e.to_string()))?
+                    .label(name.clone())
+                    .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLACK.mix(0.2).filled()));
+            }
+            if let Some((name, points)) = &panel.line {
+                let mut pts: Vec<(f64, f64)> = points
+                    .iter()
+                    .filter(|p| p.1.is_finite())
+                    .filter_map(|p| Some((to_x(panel.x_scale, p.0)?, p.1)))
+                    .collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart
+                    .draw_series(LineSeries::new(pts, BLACK.mix(0.5).stroke_width(1)))
+                    .map_err(|e| err(e.to_string()))?
+                    .label(name.clone())
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+            }
+            for (k, (s, pts)) in panel.series.iter().zip(series).enumerate() {
+                let col = colour(k);
+                chart
+                    .draw_series(pts.iter().map(|(x, p)| {
+                        let (a, b) = bar(p);
+                        ErrorBar::new_vertical(*x, a, p.y, b, col.stroke_width(1), 6)
+                    }))
+                    .map_err(|e| err(e.to_string()))?;
+                chart
+                    .draw_series(pts.iter().map(|(x, p)| {
+                        let radius = if p.emphasized { 7 } else { 4 };
+                        Circle::new((*x, p.y), radius, col.filled())
+                    }))
+                    .map_err(|e| err(e.to_string()))?
+                    .label(s.name.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+                chart
+                    .draw_series(pts.iter().filter_map(|(x, p)| {
+                        let t = p.text.clone()?;
+                        Some(Text::new(t, (*x, p.y), ("sans-serif", 12)))
+                    }))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+            if let Some(name) = &panel.rings {
+                let red = RGBColor(200, 30, 30);
+                let ringed = series.iter().flatten().filter(|(_, p)| p.ringed);
+                chart
+                    .draw_series(ringed.map(|(x, p)| Circle::new((*x, p.y), 8, red.stroke_width(2))))
+                    .map_err(|e| err(e.to_string()))?
+                    .label(name.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.stroke_width(2)));
+            }
+            legend(&mut chart, panel.legend_at.into())?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -416,5 +646,78 @@ mod tests {
         }];
         let e = bands_svg(&nan, "t", "x", "y", 1.0).unwrap_err();
         assert_eq!(e.message, "no finite points");
+    }
+
+    #[test]
+    fn error_bar_panels_draw_every_drawable_point_of_every_series() {
+        let pt = |x: f64, y: f64, ringed: bool| BarPoint {
+            x,
+            y,
+            half_width: 2.0,
+            emphasized: x == 2e-3,
+            ringed,
+            text: Some(format!("at {x}")),
+        };
+        let log = BarPanel {
+            x_desc: "energy (J, log)".into(),
+            y_desc: "return".into(),
+            x_scale: XScale::Log("J"),
+            reference: None,
+            line: Some(("front".into(), vec![(1e-3, 10.0), (2e-3, 12.0)])),
+            series: vec![
+                BarSeries {
+                    name: "arch A".into(),
+                    // x = 0 has no place on a log axis.
+                    points: vec![pt(1e-3, 10.0, false), pt(2e-3, 12.0, false), pt(0.0, 11.0, false)],
+                },
+                BarSeries {
+                    name: "arch B".into(),
+                    points: vec![pt(1.5e-3, 9.0, false), pt(3e-3, f64::NAN, false)],
+                },
+            ],
+            rings: None,
+            legend_at: Corner::LowerRight,
+        };
+        let linear = BarPanel {
+            x_desc: "level".into(),
+            y_desc: "return".into(),
+            x_scale: XScale::Linear,
+            reference: Some(("control (95% CI)".into(), 8.0, 13.0)),
+            line: None,
+            series: vec![BarSeries {
+                name: "hardware masks".into(),
+                points: vec![pt(0.0, 11.0, false), pt(0.5, 7.0, true)],
+            }],
+            rings: Some("battery FAIL".into()),
+            legend_at: Corner::UpperRight,
+        };
+        let svg = error_bars_svg(&[log.clone(), linear], "two panels", (1200, 500)).unwrap();
+        let names = elements(&svg).unwrap();
+        // Per drawable point (3 on the left, 2 on the right) the bar's own small circle and
+        // the marker; a legend marker per series; one ring and the ring's legend marker.
+        assert_eq!(count(&names, "circle"), 2 * (3 + 2) + 3 + 1 + 1);
+        assert_eq!(svg.matches(r#"r="7""#).count(), 1, "the emphasized point");
+        for label in [
+            "arch A",
+            "arch B",
+            "front",
+            "hardware masks",
+            "battery FAIL",
+            "control (95% CI)",
+            "at 0.5",
+        ] {
+            assert!(svg.contains(label), "lacks {label}");
+        }
+        assert!(!svg.contains("at 0.003"), "a point without a finite y is drawn");
+        // A figure with nothing to draw is an error, not an empty picture.
+        let mut empty = log;
+        empty.line = None;
+        for s in &mut empty.series {
+            s.points.retain(|p| p.x <= 0.0);
+        }
+        assert_eq!(
+            error_bars_svg(&[empty], "t", (600, 400)).unwrap_err().message,
+            "no finite points"
+        );
     }
 }

@@ -14,6 +14,7 @@ use super::report::{Report, Setting};
 use super::stats::Interval;
 use crate::epp::actor::{ActorWorkload, evaluate};
 use crate::error::{Error, Result};
+use crate::report::plot::{BarPanel, BarPoint, BarSeries, Corner, XScale, error_bars_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
 use serde::Serialize;
 
@@ -329,10 +330,9 @@ impl Front {
     }
 
     /// Two panels: final return against acting energy per epoch, and against energy per mask
-    /// bit; log-x, 95% error bars, one colour per architecture, the front as a line.
+    /// bit; log-x, 95% error bars, one colour per architecture (points on the front larger,
+    /// labelled with their keep rate), the front as a line ([`error_bars_svg`]).
     pub fn svg(&self, title: &str) -> Result<String> {
-        use plotters::prelude::*;
-        let err = |e: String| Error::internal(format!("pareto plot: {e}"));
         let archs: Vec<&str> = {
             let mut v: Vec<&str> = Vec::new();
             for p in &self.points {
@@ -342,132 +342,67 @@ impl Front {
             }
             v
         };
-        let mut s = String::new();
-        {
-            let root = SVGBackend::with_string(&mut s, (1400, 620)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-            let root = root
-                .titled(title, ("sans-serif", 20))
-                .map_err(|e| err(e.to_string()))?;
-            let panels = root.split_evenly((1, 2));
-            type Pick = fn(&Point) -> (Option<f64>, bool);
-            let specs: [(&str, Pick); 2] = [
-                ("acting energy per epoch (J, log)", |p| {
-                    (Some(p.acting_energy_per_epoch_j), p.front_acting)
-                }),
-                ("energy per delivered mask bit (J, log)", |p| {
-                    (p.mask_energy_per_bit_j, p.front_mask_bit)
-                }),
-            ];
-            for (area, (xdesc, pick)) in panels.iter().zip(specs) {
-                let pts: Vec<(&Point, f64, bool)> = self
+        type Pick = fn(&Point) -> (Option<f64>, bool);
+        let specs: [(&str, Pick); 2] = [
+            ("acting energy per epoch (J, log)", |p| {
+                (Some(p.acting_energy_per_epoch_j), p.front_acting)
+            }),
+            ("energy per delivered mask bit (J, log)", |p| {
+                (p.mask_energy_per_bit_j, p.front_mask_bit)
+            }),
+        ];
+        let panels: Vec<BarPanel> = specs
+            .iter()
+            .map(|(x_desc, pick)| {
+                // The points this plane has an x for, with it and whether they are on its front.
+                let placed: Vec<(&Point, f64, bool)> = self
                     .points
                     .iter()
-                    .filter_map(|p| match pick(p) {
-                        (Some(x), on) if x > 0.0 && x.is_finite() && p.final_return.mean.is_finite() => {
-                            Some((p, x, on))
-                        }
-                        _ => None,
+                    .filter_map(|p| {
+                        let (x, on) = pick(p);
+                        Some((p, x?, on))
                     })
                     .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let (mut x0, mut x1) = (f64::INFINITY, 0.0f64);
-                let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
-                for (p, x, _) in &pts {
-                    x0 = x0.min(*x);
-                    x1 = x1.max(*x);
-                    let f = &p.final_return;
-                    let h = if f.half_width.is_finite() {
-                        f.half_width
-                    } else {
-                        0.0
-                    };
-                    y0 = y0.min(f.mean - h);
-                    y1 = y1.max(f.mean + h);
-                }
-                let pad = ((y1 - y0) * 0.06).max(1e-9);
-                // The x axis is log10 of the energy, drawn linear and labelled in joules:
-                // plotters' log axis labels nothing when the points share a decade.
-                let (lx0, lx1) = (x0.log10(), x1.log10());
-                let mid = 0.5 * (lx0 + lx1);
-                let half = (0.5 * (lx1 - lx0) + 0.15).max(0.5);
-                let (x0, x1) = (mid - half, mid + half);
-                let mut chart = ChartBuilder::on(area)
-                    .margin(15)
-                    .x_label_area_size(45)
-                    .y_label_area_size(70)
-                    .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-                    .map_err(|e| err(e.to_string()))?;
-                chart
-                    .configure_mesh()
-                    .x_desc(xdesc)
-                    .y_desc(format!("final {} (mean, 95% CI)", self.column))
-                    .x_label_formatter(&|x| eng_sig(10f64.powf(*x), "J", 3))
-                    .x_labels(6)
-                    .draw()
-                    .map_err(|e| err(e.to_string()))?;
-                let mut front: Vec<(f64, f64)> = pts
+                let front = placed
                     .iter()
                     .filter(|t| t.2)
-                    .map(|(p, x, _)| (x.log10(), p.final_return.mean))
+                    .map(|(p, x, _)| (*x, p.final_return.mean))
                     .collect();
-                front.sort_by(|a, b| a.0.total_cmp(&b.0));
-                chart
-                    .draw_series(LineSeries::new(front, BLACK.mix(0.5).stroke_width(1)))
-                    .map_err(|e| err(e.to_string()))?
-                    .label("front")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
-                for (k, a) in archs.iter().enumerate() {
-                    let col = crate::report::plot::colour(k);
-                    let mine: Vec<&(&Point, f64, bool)> =
-                        pts.iter().filter(|t| t.0.architecture == *a).collect();
-                    if mine.is_empty() {
-                        continue;
-                    }
-                    chart
-                        .draw_series(mine.iter().map(|(p, x, _)| {
-                            let f = &p.final_return;
-                            let h = if f.half_width.is_finite() {
-                                f.half_width
-                            } else {
-                                0.0
-                            };
-                            ErrorBar::new_vertical(
-                                x.log10(),
-                                f.mean - h,
-                                f.mean,
-                                f.mean + h,
-                                col.stroke_width(1),
-                                6,
-                            )
-                        }))
-                        .map_err(|e| err(e.to_string()))?;
-                    chart
-                        .draw_series(mine.iter().map(|(p, x, on)| {
-                            let size = if *on { 7 } else { 4 };
-                            Circle::new((x.log10(), p.final_return.mean), size, col.filled())
-                        }))
-                        .map_err(|e| err(e.to_string()))?
-                        .label(*a)
-                        .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
-                    chart
-                        .draw_series(mine.iter().map(|(p, x, _)| {
-                            let t = if p.keep < 1.0 && !p.dropout_at.eq_ignore_ascii_case("none") {
-                                format!("{}", p.keep)
-                            } else {
-                                "none".into()
-                            };
-                            Text::new(t, (x.log10(), p.final_return.mean), ("sans-serif", 12))
-                        }))
-                        .map_err(|e| err(e.to_string()))?;
+                let series = archs
+                    .iter()
+                    .map(|a| BarSeries {
+                        name: a.to_string(),
+                        points: placed
+                            .iter()
+                            .filter(|t| t.0.architecture == *a)
+                            .map(|(p, x, on)| BarPoint {
+                                x: *x,
+                                y: p.final_return.mean,
+                                half_width: p.final_return.half_width,
+                                emphasized: *on,
+                                ringed: false,
+                                text: Some(if p.keep < 1.0 && !p.dropout_at.eq_ignore_ascii_case("none") {
+                                    format!("{}", p.keep)
+                                } else {
+                                    "none".into()
+                                }),
+                            })
+                            .collect(),
+                    })
+                    .collect();
+                BarPanel {
+                    x_desc: x_desc.to_string(),
+                    y_desc: format!("final {} (mean, 95% CI)", self.column),
+                    x_scale: XScale::Log("J"),
+                    reference: None,
+                    line: Some(("front".into(), front)),
+                    series,
+                    rings: None,
+                    legend_at: Corner::LowerRight,
                 }
-                crate::report::plot::legend(&mut chart, SeriesLabelPosition::LowerRight)?;
-            }
-            root.present().map_err(|e| err(e.to_string()))?;
-        }
-        Ok(s)
+            })
+            .collect();
+        error_bars_svg(&panels, title, (1400, 620)).map_err(|e| e.context("pareto plot"))
     }
 }
 

@@ -20,6 +20,7 @@ use super::stats::Interval;
 use crate::error::{Error, Result};
 use crate::mask::{Hardware, Ideal, MaskSource, StreamId};
 use crate::quality::{self, Verdict};
+use crate::report::plot::{BarPanel, BarPoint, BarSeries, Corner, XScale, error_bars_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
 use serde::Serialize;
 
@@ -628,116 +629,66 @@ impl Tolerance {
 
     /// One panel per kind with levels beyond zero: the final return (mean, 95% bar) against
     /// the level, `none` at level 0, the control's interval as a grey band; a ring marks a
-    /// level the battery fails.
+    /// level the battery fails ([`error_bars_svg`]).
     pub fn svg(&self, title: &str) -> Result<String> {
-        use plotters::prelude::*;
-        let err = |e: String| Error::internal(format!("tolerance plot: {e}"));
-        let control = self.levels.iter().find(|l| l.learning == Learning::Control);
-        let kinds: Vec<&Finding> = self.findings.iter().collect();
-        let bar = |f: &Interval| {
-            let h = if f.half_width.is_finite() {
-                f.half_width
-            } else {
-                0.0
-            };
-            (f.mean - h, f.mean + h)
-        };
-        let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
-        for l in self.levels.iter().filter(|l| l.final_return.mean.is_finite()) {
-            let (a, b) = bar(&l.final_return);
-            y0 = y0.min(a);
-            y1 = y1.max(b);
-        }
-        if kinds.is_empty() || !y0.is_finite() {
-            return Err(err(
-                "no non-ideality with a level beyond zero and a finished run".into()
+        let finished = self.levels.iter().any(|l| l.final_return.mean.is_finite());
+        if self.findings.is_empty() || !finished {
+            return Err(Error::internal(
+                "tolerance plot: no non-ideality with a level beyond zero and a finished run",
             ));
         }
-        let pad = ((y1 - y0) * 0.06).max(1e-9);
-        let mut s = String::new();
-        {
-            let w = 480 * kinds.len() as u32;
-            let root = SVGBackend::with_string(&mut s, (w.max(640), 560)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-            let root = root
-                .titled(title, ("sans-serif", 20))
-                .map_err(|e| err(e.to_string()))?;
-            for (area, f) in root.split_evenly((1, kinds.len())).iter().zip(&kinds) {
-                let pts: Vec<&Level> = self
+        let reference = self
+            .levels
+            .iter()
+            .find(|l| l.learning == Learning::Control)
+            .map(|c| {
+                let f = &c.final_return;
+                let h = if f.half_width.is_finite() {
+                    f.half_width
+                } else {
+                    0.0
+                };
+                ("ideal masks (95% CI)".to_string(), f.mean - h, f.mean + h)
+            });
+        let panels: Vec<BarPanel> = self
+            .findings
+            .iter()
+            .map(|f| {
+                // Offsets are levels in V, shown in mV.
+                let (scale, x_desc) = match f.kind {
+                    Kind::Offset => (1e3, "lane offset σ (mV)"),
+                    k => (1.0, k.name()),
+                };
+                let points = self
                     .levels
                     .iter()
-                    .filter(|l| (l.kind == f.kind || l.kind == Kind::None) && l.final_return.mean.is_finite())
+                    .filter(|l| l.kind == f.kind || l.kind == Kind::None)
+                    .map(|l| BarPoint {
+                        x: l.level * scale,
+                        y: l.final_return.mean,
+                        half_width: l.final_return.half_width,
+                        emphasized: false,
+                        ringed: l.battery.verdict == Verdict::Fail,
+                        text: None,
+                    })
                     .collect();
-                let xmax = pts.iter().map(|l| l.level).fold(0.0, f64::max).max(1e-12) * 1.1;
-                let scale = if f.kind == Kind::Offset { 1e3 } else { 1.0 };
-                let mut chart = ChartBuilder::on(area)
-                    .margin(15)
-                    .x_label_area_size(45)
-                    .y_label_area_size(60)
-                    .build_cartesian_2d(-0.05 * xmax * scale..xmax * scale, (y0 - pad)..(y1 + pad))
-                    .map_err(|e| err(e.to_string()))?;
-                let xdesc = match f.kind {
-                    Kind::Offset => "lane offset σ (mV)",
-                    k => k.name(),
-                };
-                chart
-                    .configure_mesh()
-                    .x_desc(xdesc)
-                    .y_desc(format!("final {} (mean, 95% CI)", self.column))
-                    .draw()
-                    .map_err(|e| err(e.to_string()))?;
-                if let Some(c) = control {
-                    let (a, b) = bar(&c.final_return);
-                    chart
-                        .draw_series(std::iter::once(Rectangle::new(
-                            [(-0.05 * xmax * scale, a), (xmax * scale, b)],
-                            BLACK.mix(0.08).filled(),
-                        )))
-                        .map_err(|e| err(e.to_string()))?
-                        .label("ideal masks (95% CI)")
-                        .legend(|(x, y)| {
-                            Rectangle::new([(x, y - 5), (x + 20, y + 5)], BLACK.mix(0.2).filled())
-                        });
+                BarPanel {
+                    x_desc: x_desc.to_string(),
+                    y_desc: format!("final {} (mean, 95% CI)", self.column),
+                    x_scale: XScale::Linear,
+                    reference: reference.clone(),
+                    line: None,
+                    series: vec![BarSeries {
+                        name: "hardware masks".into(),
+                        points,
+                    }],
+                    rings: Some("battery FAIL".into()),
+                    legend_at: Corner::UpperRight,
                 }
-                let col = crate::report::plot::colour(0);
-                chart
-                    .draw_series(pts.iter().map(|l| {
-                        let (a, b) = bar(&l.final_return);
-                        ErrorBar::new_vertical(
-                            l.level * scale,
-                            a,
-                            l.final_return.mean,
-                            b,
-                            col.stroke_width(1),
-                            8,
-                        )
-                    }))
-                    .map_err(|e| err(e.to_string()))?;
-                chart
-                    .draw_series(
-                        pts.iter()
-                            .map(|l| Circle::new((l.level * scale, l.final_return.mean), 4, col.filled())),
-                    )
-                    .map_err(|e| err(e.to_string()))?
-                    .label("hardware masks")
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
-                let red = RGBColor(200, 30, 30);
-                chart
-                    .draw_series(
-                        pts.iter()
-                            .filter(|l| l.battery.verdict == Verdict::Fail)
-                            .map(|l| {
-                                Circle::new((l.level * scale, l.final_return.mean), 8, red.stroke_width(2))
-                            }),
-                    )
-                    .map_err(|e| err(e.to_string()))?
-                    .label("battery FAIL")
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.stroke_width(2)));
-                crate::report::plot::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-            }
-            root.present().map_err(|e| err(e.to_string()))?;
-        }
-        Ok(s)
+            })
+            .collect();
+        let width = (480 * panels.len() as u32).max(640);
+        error_bars_svg(&panels, title, (width, 560)).map_err(|e| e.context("tolerance plot"))
     }
 }
 
