@@ -321,3 +321,29 @@ fn trace_masks_continue_across_a_resume() {
         "{e}"
     );
 }
+
+/// A checkpoint whose progress.csv is gone (a results store cleaned of unfinished runs while
+/// the ignored checkpoint stayed) is started afresh by `start_or_resume`, giving the rows of an
+/// uninterrupted run, instead of failing to resume.
+#[test]
+fn a_checkpoint_without_its_progress_starts_afresh() {
+    let cfg = TrainConfig::resolve(
+        None,
+        &[
+            ("env", json!("PointMass")),
+            ("seed", json!(9)),
+            ("epochs", json!(3)),
+            ("ddpg.min_pool_size", json!(300)),
+            ("ddpg.epoch_length", json!(300)),
+            ("ddpg.eval_samples", json!(200)),
+        ],
+    )
+    .unwrap();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    train::start(&cfg, a.path(), &Reporter::quiet()).unwrap();
+    train::start(&cfg, b.path(), &Reporter::quiet()).unwrap();
+    std::fs::remove_file(b.path().join("progress.csv")).unwrap();
+    assert!(b.path().join("checkpoint.bin").exists());
+    train::start_or_resume(&cfg, b.path(), &Reporter::quiet()).unwrap();
+    assert_eq!(rows(a.path()), rows(b.path()));
+}

@@ -170,8 +170,13 @@ fn start_in(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary>
 
 /// Run `cfg` in `out` to its end: from its checkpoint when it has one (the settings there
 /// must be `cfg`), else from the start. What `psoc sweep run` calls for each run.
+///
+/// A checkpoint without its `progress.csv` (the rows were deleted, e.g. by cleaning a
+/// results store of unfinished runs, while the ignored checkpoint stayed) cannot resume
+/// without losing those rows; since a run is deterministic, it starts afresh and makes the
+/// same rows again.
 pub fn start_or_resume(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary> {
-    if !out.join("checkpoint.bin").exists() {
+    if !out.join("checkpoint.bin").exists() || !out.join("progress.csv").exists() {
         return start_in(cfg, out, rep);
     }
     let cpath = out.join("config.json");
