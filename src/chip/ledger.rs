@@ -286,6 +286,23 @@ impl Serialize for Ledger {
     }
 }
 
+impl Ledger {
+    /// The ledger as one JSON object, SI units: what its `Serialize` gives (`energy_j`,
+    /// `time_s`, `epp_js`, `host_cycles`, `stall_fraction`, and `entries`: every event's
+    /// `count`, `count_unit` and `energy_j`), plus the mask bits' share (`mask_energy_j`,
+    /// `mask_time_s`, see [`Ledger::is_mask_cost`]) and the host clock period
+    /// (`host_period_s`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let Some(m) = v.as_object_mut() {
+            m.insert("mask_energy_j".into(), self.mask_energy_j().into());
+            m.insert("mask_time_s".into(), self.mask_time_s().into());
+            m.insert("host_period_s".into(), self.host_period_s.into());
+        }
+        v
+    }
+}
+
 /// The ledger as a human table: one row per non-zero entry (count, its unit, energy, share
 /// of the total), then the total, the time and the EPP.
 pub fn ledger_table(led: &Ledger) -> String {
