@@ -10,6 +10,7 @@
 //! bad-input error from the constructor.
 
 use super::source::{MaskBits, MaskSource};
+use crate::chip::coprocessor::SupplyStats;
 use crate::chip::ledger::Ledger;
 use crate::chip::soc::Soc;
 use crate::error::Result;
@@ -110,6 +111,10 @@ impl MaskSource for Hardware {
 
     fn ledger(&self) -> Option<&Ledger> {
         Some(self.soc.ledger())
+    }
+
+    fn supply_stats(&self) -> Option<SupplyStats> {
+        Some(self.soc.stats())
     }
 
     fn host_compute(&mut self, cycles: u64) -> Result<bool> {
