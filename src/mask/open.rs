@@ -54,6 +54,27 @@ impl Default for SourceSpec {
     }
 }
 
+impl SourceSpec {
+    /// The source a one-word description names — `ideal`, `hw:FILE` or `trace:FILE`, the
+    /// syntax of `psoc train --masks` — with every option at its default (seed 1, 16-bit
+    /// precision, no keep, no lanes, no wrap). The fields are public: set the rest after.
+    pub fn from_description(desc: &str) -> Result<SourceSpec> {
+        let mut s = SourceSpec::default();
+        if desc == "ideal" {
+            s.ideal = true;
+        } else if let Some(f) = desc.strip_prefix("hw:").filter(|f| !f.is_empty()) {
+            s.hw = Some(f.into());
+        } else if let Some(f) = desc.strip_prefix("trace:").filter(|f| !f.is_empty()) {
+            s.replay = Some(f.into());
+        } else {
+            return Err(Error::bad_input(format!(
+                "mask source `{desc}` is not valid; valid: ideal, hw:FILE, trace:FILE"
+            )));
+        }
+        Ok(s)
+    }
+}
+
 /// An opened source, with what a trace header needs to say about it.
 pub struct OpenedSource {
     pub source: Box<dyn MaskSource>,
@@ -204,4 +225,28 @@ pub fn record(a: &SourceSpec, bits: u64, output: &Path) -> Result<OpenedSource> 
     }
     w.finish()?;
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The three descriptions name their sources; anything else is bad input naming the
+    /// valid forms.
+    #[test]
+    fn descriptions_name_sources() {
+        assert!(SourceSpec::from_description("ideal").unwrap().ideal);
+        let h = SourceSpec::from_description("hw:hw-models/cmos-lfsr.json").unwrap();
+        assert_eq!(h.hw.as_deref(), Some(Path::new("hw-models/cmos-lfsr.json")));
+        let t = SourceSpec::from_description("trace:x.psmask").unwrap();
+        assert_eq!(t.replay.as_deref(), Some(Path::new("x.psmask")));
+        assert_eq!(t.seed, 1);
+        for bad in ["", "hw:", "trace:", "Ideal", "file.json"] {
+            let e = SourceSpec::from_description(bad).unwrap_err();
+            assert!(
+                e.message.contains("valid: ideal, hw:FILE, trace:FILE"),
+                "{bad}: {e}"
+            );
+        }
+    }
 }
