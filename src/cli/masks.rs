@@ -6,7 +6,6 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::mask::SourceSpec;
 use crate::mask::dump::{DumpFormat, dump};
 use crate::mask::open::{check_bits, open_source};
-use crate::mask::trace::{self, TraceReader};
 use crate::quality;
 use clap::{Args as ClapArgs, Subcommand};
 use std::path::{Path, PathBuf};
@@ -236,22 +235,7 @@ pub fn analyze(
         ));
     }
     let report = match file {
-        Some(path) => {
-            // Check the size from the header before reading the bits into memory.
-            let h = TraceReader::open(path)?.header().clone();
-            if h.bit_count > quality::MAX_BITS {
-                return Err(Error::bad_input(format!(
-                    "{}: {} bits is more than the battery takes at once ({}); record a shorter trace",
-                    path.display(),
-                    h.bit_count,
-                    quality::MAX_BITS
-                )));
-            }
-            let (h, words) = trace::read_trace(path)?;
-            let p = a.keep.unwrap_or(h.keep_p);
-            let src = format!("{} ({}, seed {})", path.display(), h.arch_name, h.seed);
-            quality::analyze_with(&src, &words, h.bit_count, h.lanes, p, alpha, weak)?
-        }
+        Some(path) => quality::analyze_trace(path, a.keep, alpha, weak)?,
         None => {
             let mut s = open_source(&a.spec())?;
             let n = bits.unwrap_or(DEFAULT_ANALYZE_BITS);

@@ -20,8 +20,10 @@ use super::verdict::holm;
 use super::verdict::{TestResult, Verdict};
 use super::{lanes, linear, nist, sequence, spectral, stats};
 use crate::error::{Error, Result};
+use crate::mask::trace::{TraceReader, read_trace};
 use serde::Serialize;
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// Largest stream the battery accepts in one call, bits (2³¹: pattern counters are u32 and
 /// memory stays bounded).
@@ -373,6 +375,24 @@ pub fn analyze_with(
             Verdict::Pass
         },
     })
+}
+
+/// The battery on the trace at `path` (`psoc masks analyze FILE`): its bits, lanes and keep
+/// probability from its header, or against `keep` instead when given. The trace's size is
+/// checked against [`MAX_BITS`] from its header before its bits are read.
+pub fn analyze_trace(path: &Path, keep: Option<f64>, alpha: f64, weak: f64) -> Result<Report> {
+    let h = TraceReader::open(path)?.header().clone();
+    if h.bit_count > MAX_BITS {
+        return Err(Error::bad_input(format!(
+            "{}: {} bits is more than the battery takes at once ({MAX_BITS}); record a shorter trace",
+            path.display(),
+            h.bit_count,
+        )));
+    }
+    let (h, words) = read_trace(path)?;
+    let p = keep.unwrap_or(h.keep_p);
+    let src = format!("{} ({}, seed {})", path.display(), h.arch_name, h.seed);
+    analyze_with(&src, &words, h.bit_count, h.lanes, p, alpha, weak)
 }
 
 /// Names of the NIST tests, in report order.

@@ -12,8 +12,9 @@
 //! * [`stats`]: the distributions behind the p-values; [`verdict`]: one test's outcome;
 //!   [`bits`]: the bit-counting kernels the tests share.
 //!
-//! Offers the CLI [`analyze`] and its report. Depends on `rng` (the Bernoulli words behind the
-//! simulated nulls) and the error type: the battery judges bits, wherever they came from.
+//! Offers the CLI and the Python binding [`analyze`], [`analyze_trace`] and their report.
+//! Depends on `rng` (the Bernoulli words behind the simulated nulls), `mask` (a source's bits,
+//! a trace's) and the error type: the battery judges bits, wherever they came from.
 
 pub mod battery;
 pub mod bits;
@@ -28,7 +29,8 @@ pub mod stats;
 pub mod verdict;
 
 pub use battery::{
-    BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, STRUCTURE_TESTS, analyze, analyze_with, default_weak,
+    BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, STRUCTURE_TESTS, analyze, analyze_trace, analyze_with,
+    default_weak,
 };
 pub use bits::{Bits, and_popcount, popcount};
 pub use verdict::{TestResult, Verdict};
