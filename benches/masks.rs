@@ -2,9 +2,16 @@
 //! the ideal source ≥ 4 Gbit/s at p = 0.8 exact to 2⁻¹⁶ and ≥ 30 Gbit/s at p = ½; a batch of
 //! 32 masks × 32 bits at p = 0.8 ≤ 0.5 µs; `masks analyze` (the full battery) ≥ 200 Mbit/s.
 //! Throughputs are in bits per second (criterion "elements").
+//!
+//! Beside them, the Rust side of the Python binding's figures (issue 21, docs/python.md): the
+//! ideal source's 2^18 bits (a 1024 × 256 mask) spread into one byte per bit, as a NumPy
+//! `bool` array holds them, and the hardware source (pcmos-sa1100 at p = 0.8) filling the same
+//! 2^18 bits.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use psoc::mask::{Ideal, MaskSource, MaskVec};
+use psoc::hw::HwModel;
+use psoc::mask::source::fill_bytes;
+use psoc::mask::{Hardware, Ideal, MaskSource, MaskVec};
 use psoc::quality;
 use std::hint::black_box;
 
@@ -40,6 +47,34 @@ fn ideal_source(c: &mut Criterion) {
     g.finish();
 }
 
+fn binding_shapes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fill_bytes");
+    g.throughput(Throughput::Elements(BITS as u64));
+    let mut bytes = vec![0u8; BITS];
+    for p in [0.8, 0.5] {
+        let mut src = Ideal::new(p, 1).unwrap();
+        g.bench_function(format!("ideal_p{p}_1024x256"), |b| {
+            b.iter(|| {
+                fill_bytes(&mut src, &mut bytes).unwrap();
+                black_box(&bytes);
+            })
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("hardware_fill");
+    g.throughput(Throughput::Elements(BITS as u64));
+    let mut mask = MaskVec::repeat(false, BITS);
+    let mut src = Hardware::new(&HwModel::default_model(), Some(0.8), 1).unwrap();
+    g.bench_function("pcmos-sa1100_p0.8", |b| {
+        b.iter(|| {
+            src.fill(&mut mask).unwrap();
+            black_box(&mask);
+        })
+    });
+    g.finish();
+}
+
 fn battery(c: &mut Criterion) {
     // 2^24 bits (16.8 Mbit) per run: at p = ½ on one lane every test runs, NIST included;
     // at p = 0.8 on 32 lanes the lane split and the lane tests run instead.
@@ -63,5 +98,5 @@ fn battery(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, ideal_source, battery);
+criterion_group!(benches, ideal_source, binding_shapes, battery);
 criterion_main!(benches);
