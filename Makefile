@@ -1,9 +1,13 @@
 # Two entry points for a fresh machine (see README.md):
 #   make run   — the main job on the embedded defaults
 #   make test  — the whole test suite, setting up what it needs first
-.PHONY: run test build bench setup
+# and the Python package's (docs/python.md):
+#   make test-python — install python/ and what its tests need, then run them
+.PHONY: run test build bench setup test-python
 
 CARGO ?= cargo
+PYTHON ?= python3
+PIP_INSTALL := $(PYTHON) -m pip install --quiet --disable-pip-version-check --root-user-action=ignore
 OUT ?= out/epp
 HW := --hw hw-models/software-baseline.json --hw hw-models/cmos-lfsr.json \
       --hw hw-models/pcmos-sa1100.json --hw hw-models/pcmos-modern.json
@@ -28,3 +32,12 @@ test: setup
 
 bench: setup
 	$(CARGO) bench
+
+# The Python package (python/, docs/python.md): built from this checkout by pip through
+# maturin (incremental in python/target/), then what its tests need — pip skips whatever is
+# already installed, so a second run downloads nothing — then pytest. The release binary
+# (`build`) is what the tests compare the package's bits with (`psoc masks record`).
+test-python: build
+	$(PIP_INSTALL) ./python
+	$(PIP_INSTALL) torch stable-baselines3 "gymnasium[mujoco]" pytest
+	$(PYTHON) -m pytest -q python/tests
