@@ -34,6 +34,28 @@ fn rows(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The TensorBoard events of a run folder's one event file: (step, scalars) each, the
+/// wall-clock ones (`time/fps`, the wall time) left out.
+fn events(dir: &Path) -> Vec<(i64, Vec<(String, f32)>)> {
+    use psoc::report::tfevents::{decode, records};
+    let files: Vec<_> = std::fs::read_dir(dir.join("tb"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    let bytes = std::fs::read(&files[0]).unwrap();
+    let recs = records(&bytes).unwrap();
+    assert!(decode(recs[0]).unwrap().file_version.is_some());
+    recs[1..]
+        .iter()
+        .map(|r| {
+            let e = decode(r).unwrap();
+            let s = e.scalars.into_iter().filter(|(t, _)| t != "time/fps").collect();
+            (e.step, s)
+        })
+        .collect()
+}
+
 fn ddpg_args(epochs: usize) -> Vec<String> {
     [
         "train",
@@ -102,9 +124,13 @@ fn same_seed_gives_identical_progress() {
 #[test]
 fn killed_and_resumed_run_equals_uninterrupted_run() {
     let epochs = 40;
+    // Checkpoints every 3rd epoch: a kill usually leaves rows (and events) the checkpoint does
+    // not cover, which the resumed run must recompute, not repeat.
+    let extra = ["--tensorboard", "--checkpoint-every", "3"];
     let full = tempfile::tempdir().unwrap();
     let st = psoc_cmd()
         .args(ddpg_args(epochs))
+        .args(extra)
         .arg("--out")
         .arg(full.path().join("r"))
         .output()
@@ -115,6 +141,7 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
     let dir = cut.path().join("r");
     let mut child = psoc_cmd()
         .args(ddpg_args(epochs))
+        .args(extra)
         .arg("--out")
         .arg(&dir)
         .stderr(std::process::Stdio::null())
@@ -150,6 +177,16 @@ fn killed_and_resumed_run_equals_uninterrupted_run() {
         rows(&full.path().join("r")),
         "resumed run differs (killed after {done} epochs)"
     );
+    // The events: every epoch's once, at its EnvSteps, as the uninterrupted run's; variant.json
+    // byte for byte.
+    let ev = events(&dir);
+    assert_eq!(ev, events(&full.path().join("r")), "killed after {done} epochs");
+    let (h, r) = progress::read(&dir.join("progress.csv")).unwrap();
+    let at = h.iter().position(|c| c == "EnvSteps").unwrap();
+    let steps: Vec<i64> = r.iter().map(|row| row[at] as i64).collect();
+    assert_eq!(ev.iter().map(|e| e.0).collect::<Vec<_>>(), steps);
+    let variant = |d: &Path| std::fs::read(d.join("variant.json")).unwrap();
+    assert_eq!(variant(&dir), variant(&full.path().join("r")));
     // A finished run resumes to itself.
     let st = psoc_cmd().args(["train", "--resume"]).arg(&dir).output().unwrap();
     assert!(st.status.success());

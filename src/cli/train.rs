@@ -15,7 +15,7 @@ use std::path::PathBuf;
 /// Train an agent; see docs/training.md.
 #[derive(Debug, ClapArgs)]
 pub struct Args {
-    /// Continue the run(s) in this folder from the last checkpoint (other flags ignored).
+    /// Continue the run(s) in this folder from the last checkpoint (setting flags ignored).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
     /// Output folder (created). [required unless --resume or --compare]
@@ -44,6 +44,11 @@ pub struct Args {
     /// Print plain lines only, no progress bar.
     #[arg(long)]
     pub plain: bool,
+    /// Also write TensorBoard events into RUN_DIR/tb/ (tags of SB3 and psoc's energy, step =
+    /// env steps). Not a setting: it changes no result. A resumed run whose folder has tb/
+    /// goes on writing them.
+    #[arg(long)]
+    pub tensorboard: bool,
 
     /// Every setting's flag (`train::flags::SETTING_FLAGS`).
     #[command(flatten)]
@@ -135,12 +140,16 @@ pub fn run(a: &Args) -> Result<()> {
     if !a.compare.is_empty() {
         return compare(a);
     }
+    let outputs = train::Outputs {
+        tensorboard: a.tensorboard,
+        exp_name: None,
+    };
     if let Some(dir) = &a.resume {
         // A multi-seed folder holds seed-S sub-folders.
         let subs = train::folders::seed_folders(dir)?;
         if dir.join("config.json").exists() || subs.is_empty() {
             let rep = Reporter::auto("", a.plain);
-            let s = train::resume(dir, &rep)?;
+            let s = train::resume_with(dir, &rep, &outputs)?;
             println!(
                 "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
                 dir.display(),
@@ -155,7 +164,7 @@ pub fn run(a: &Args) -> Result<()> {
             .map(|p| (TrainConfig::default(), p, true))
             .collect();
         let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-        return report(train::run_many(runs, a.jobs, a.plain), &dirs);
+        return report(train::run_many(runs, a.jobs, a.plain, &outputs), &dirs);
     }
     let out = a.out.clone().expect("clap requires --out");
     let text = match &a.config {
@@ -181,7 +190,7 @@ pub fn run(a: &Args) -> Result<()> {
     if runs.len() == 1 {
         let (cfg, dir, _) = runs.pop().unwrap();
         let rep = Reporter::auto("", a.plain);
-        let s = train::start(&cfg, &dir, &rep)?;
+        let s = train::start_with(&cfg, &dir, &rep, &outputs)?;
         println!(
             "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
             dir.display(),
@@ -192,7 +201,7 @@ pub fn run(a: &Args) -> Result<()> {
         return Ok(());
     }
     let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-    report(train::run_many(runs, a.jobs, a.plain), &dirs)
+    report(train::run_many(runs, a.jobs, a.plain, &outputs), &dirs)
 }
 
 fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<()> {

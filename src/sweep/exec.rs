@@ -58,7 +58,11 @@ fn run_one(plan: &Plan, r: &Run, opt: &RunOptions, rep: &Reporter) -> Result<Opt
         _ => {}
     }
     let _ = std::fs::remove_file(dir.join(FAILED_FILE));
-    let res = train::start_or_resume(&r.config, &dir, rep);
+    let outputs = train::Outputs {
+        tensorboard: plan.tensorboard,
+        exp_name: Some(exp_name(plan, r)),
+    };
+    let res = train::start_or_resume(&r.config, &dir, rep, &outputs);
     let ok = match res {
         Ok(s) => {
             write_json(
@@ -84,6 +88,13 @@ fn run_one(plan: &Plan, r: &Run, opt: &RunOptions, rep: &Reporter) -> Result<Opt
     };
     drop(l);
     Ok(Some(ok))
+}
+
+/// A sweep run's name in its `variant.json`: the sweep's name and the run's folder,
+/// `fig7-ddpg_0003` (rllab's `PREFIX_NNNN` form).
+pub fn exp_name(plan: &Plan, r: &Run) -> String {
+    let id = r.folder.rsplit('/').next().unwrap_or(&r.folder);
+    format!("{}_{id}", plan.name)
 }
 
 /// Run the runs of `plan` that are not finished, `opt.jobs` at a time. Each run's result is

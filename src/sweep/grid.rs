@@ -75,6 +75,10 @@ pub struct Grid {
     /// How the grid's comparisons are decided, and its seeds when they are planned by looks.
     #[serde(default)]
     pub decision: Option<Decision>,
+    /// Every run also writes TensorBoard events (`psoc train --tensorboard`). An option of the
+    /// grid, not a setting: it changes no result, so no run's settings hold it.
+    #[serde(default)]
+    pub tensorboard: bool,
 }
 
 /// A grid's decision design (`docs/sweeps.md`, "Decisions"): the primary metric, the

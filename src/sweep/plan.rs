@@ -44,6 +44,8 @@ pub struct Plan {
     pub decision: Option<grid::Decision>,
     /// SHA-256 of the grid file as planned.
     pub grid_sha256: String,
+    /// The grid's `tensorboard`: every run writes TensorBoard events.
+    pub tensorboard: bool,
 }
 
 impl Plan {
@@ -287,6 +289,11 @@ pub fn load(dir: &Path) -> Result<Plan> {
         .as_str()
         .ok_or_else(|| bad("grid_sha256"))?
         .to_string();
+    let tensorboard = match doc["grid"].get("tensorboard") {
+        None | Some(Value::Null) => false,
+        Some(Value::Bool(b)) => *b,
+        Some(_) => return Err(bad("grid.tensorboard")),
+    };
     Ok(Plan {
         dir: dir.to_path_buf(),
         name,
@@ -295,5 +302,6 @@ pub fn load(dir: &Path) -> Result<Plan> {
         runs,
         decision,
         grid_sha256,
+        tensorboard,
     })
 }

@@ -256,13 +256,18 @@ impl TrainConfig {
         })
     }
 
+    /// `evaluation.steps` after the algorithm's default (DDPG `ddpg.eval_samples`, TRPO 0).
+    pub fn eval_steps(&self) -> usize {
+        self.evaluation.steps.unwrap_or(match self.algo {
+            Algo::Ddpg => self.ddpg.eval_samples,
+            Algo::Trpo => 0,
+        })
+    }
+
     /// What one evaluation takes, after the algorithm's default.
     pub fn eval_size(&self) -> EvalSize {
         let e = &self.evaluation;
-        let steps = e.steps.unwrap_or(match self.algo {
-            Algo::Ddpg => self.ddpg.eval_samples,
-            Algo::Trpo => 0,
-        });
+        let steps = self.eval_steps();
         if e.episodes > 0 {
             EvalSize::Episodes(e.episodes)
         } else if steps > 0 {

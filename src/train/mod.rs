@@ -15,7 +15,9 @@
 //! * [`sources`]: one mask source from a `--masks` setting, with a run's constructors.
 //! * [`eval`]: a finished run's policy replayed (`psoc eval`): returns and the qpos/qvel path;
 //! * [`policy`]: a finished run's policy, loaded and checked against its config.json;
-//! * [`signature`]: the exploration signature of a mask source (`psoc explore`).
+//! * [`signature`]: the exploration signature of a mask source (`psoc explore`);
+//! * [`variant`]: `variant.json`, the flat settings viskit reads beside progress.csv;
+//! * [`tensorboard`]: the run's TensorBoard event file (`--tensorboard`), made from its rows.
 //!
 //! Offers the CLI runs to start, resume and compare. Depends on `rl`, `host`, `nn`, `env`,
 //! `mask` and `chip`.
@@ -36,6 +38,8 @@ pub mod rows;
 pub mod run;
 pub mod signature;
 pub mod sources;
+pub mod tensorboard;
+pub mod variant;
 
 pub use config::{Algo, EvalSize, Evaluation, HostKind, MaskSpec, TrainConfig};
 pub use reporter::Reporter;

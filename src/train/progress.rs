@@ -99,6 +99,22 @@ impl Progress {
             .unwrap_or(f64::NAN)
     }
 
+    /// The table's columns.
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
+    /// Every row's values as numbers: the text the file holds, parsed back (exact, since
+    /// [`fmt_value`] writes the shortest round-trip text; NaN for `nan`).
+    pub fn numeric_rows(&self) -> Vec<Vec<f64>> {
+        self.rows.iter().map(|r| numeric(r)).collect()
+    }
+
+    /// The last row's values as numbers ([`Progress::numeric_rows`]), if there is one.
+    pub fn last_numeric_row(&self) -> Option<Vec<f64>> {
+        self.rows.last().map(|r| numeric(r))
+    }
+
     /// Rows written.
     pub fn len(&self) -> usize {
         self.rows.len()
@@ -108,6 +124,10 @@ impl Progress {
     pub fn is_empty(&self) -> bool {
         self.rows.is_empty()
     }
+}
+
+fn numeric(row: &[String]) -> Vec<f64> {
+    row.iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect()
 }
 
 /// A row's header and values as the csv crate writes them: the header is the row's field

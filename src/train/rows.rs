@@ -305,6 +305,19 @@ pub mod column {
     pub const EVAL_ENV_STEPS: &str = "EvalEnvSteps";
     /// TRPO only ([`super::TrpoEvalReturns::eval_average_return`]).
     pub const EVAL_AVERAGE_RETURN: &str = "EvalAverageReturn";
+    /// [`super::ActingStats::wall_seconds`].
+    pub const WALL_SECONDS: &str = "WallSeconds";
+    /// DDPG only ([`super::DdpgStats`]): the exploration episodes' mean return, the critic's
+    /// loss and the actor's surrogate (TensorBoard's tags, `super::super::tensorboard`).
+    pub const AVERAGE_ES_RETURN: &str = "AverageEsReturn";
+    pub const AVERAGE_Q_LOSS: &str = "AverageQLoss";
+    pub const AVERAGE_POLICY_SURR: &str = "AveragePolicySurr";
+    /// TRPO only ([`super::TrpoStats`]): the surrogate after the step, the mean KL, the
+    /// baseline's explained variance, the policy's mean standard deviation.
+    pub const LOSS_AFTER: &str = "LossAfter";
+    pub const MEAN_KL: &str = "MeanKL";
+    pub const EXPLAINED_VARIANCE: &str = "ExplainedVariance";
+    pub const AVERAGE_POLICY_STD: &str = "AveragePolicyStd";
 }
 
 #[cfg(test)]
@@ -340,6 +353,7 @@ mod tests {
             ACTING_MASK_TIME_S,
             EVAL_NUM_TRAJS,
             EVAL_ENV_STEPS,
+            WALL_SECONDS,
         ];
         for algo in [Algo::Ddpg, Algo::Trpo] {
             let h = columns(algo).unwrap();
@@ -350,8 +364,19 @@ mod tests {
             assert_eq!(trpo, algo == Algo::Trpo, "NumTrajs tells TRPO's header apart");
         }
         let trpo = columns(Algo::Trpo).unwrap();
-        for name in [NUM_TRAJS, EVAL_AVERAGE_RETURN] {
+        for name in [
+            NUM_TRAJS,
+            EVAL_AVERAGE_RETURN,
+            LOSS_AFTER,
+            MEAN_KL,
+            EXPLAINED_VARIANCE,
+            AVERAGE_POLICY_STD,
+        ] {
             assert!(trpo.iter().any(|c| c == name), "TRPO lacks {name}");
+        }
+        let ddpg = columns(Algo::Ddpg).unwrap();
+        for name in [AVERAGE_ES_RETURN, AVERAGE_Q_LOSS, AVERAGE_POLICY_SURR] {
+            assert!(ddpg.iter().any(|c| c == name), "DDPG lacks {name}");
         }
     }
 

@@ -1,6 +1,7 @@
 //! The training run driver behind `psoc train`: builds the environment, the learner, the
 //! acting path and its mask source from a [`TrainConfig`], runs epochs, and keeps the run's
-//! folder: `config.json`, `progress.csv`, `checkpoint.bin`, `policy.json`.
+//! folder: `config.json`, `variant.json`, `progress.csv`, `checkpoint.bin`, `policy.json`, and
+//! with [`Outputs::tensorboard`] the event file under `tb/`.
 //!
 //! # Epochs, seeds and exact resume
 //!
@@ -42,6 +43,8 @@ use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
 use super::reporter::Reporter;
 use super::rows::{EpochRow, column, columns};
+use super::tensorboard::{TB_DIR, Tensorboard};
+use super::variant::{Architecture, VARIANT, uses_architecture, variant};
 use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::hw::FormatMode;
@@ -98,6 +101,17 @@ pub struct RunSummary {
     pub final_return: f64,
 }
 
+/// What a run writes besides the files every run writes: options that change no result, so
+/// they are not settings (config.json does not hold them and a grid's runs do not differ by them).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Outputs {
+    /// Write TensorBoard events into `RUN_DIR/tb/` ([`super::tensorboard`]). A run whose folder
+    /// already has `tb/` (a resumed one) writes them whatever this says.
+    pub tensorboard: bool,
+    /// The run's name in `variant.json` (`exp_name`); default: the name of its folder.
+    pub exp_name: Option<String>,
+}
+
 /// The learner and what carries over between epochs.
 pub(super) enum Learner {
     Ddpg {
@@ -134,6 +148,8 @@ pub(super) struct Run {
     pub(super) host_log: HostLog,
     /// The host's record of the epoch just run, written beside its progress row.
     pub(super) host_epoch: Option<HostEpoch>,
+    /// The TensorBoard event file, when the run writes one.
+    pub(super) tensorboard: Option<Tensorboard>,
 }
 
 /// One evaluation: the undiscounted and discounted return of each path, and its steps.
@@ -146,6 +162,11 @@ pub(super) struct Evaluated {
 
 /// Start a new run of `cfg` in `out` (created; must not already hold a run).
 pub fn start(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary> {
+    start_with(cfg, out, rep, &Outputs::default())
+}
+
+/// [`start`], writing `outputs` too.
+pub fn start_with(cfg: &TrainConfig, out: &Path, rep: &Reporter, outputs: &Outputs) -> Result<RunSummary> {
     cfg.validate()?;
     if out.join("config.json").exists() {
         return Err(Error::bad_input(format!(
@@ -154,25 +175,32 @@ pub fn start(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary
             out.display()
         )));
     }
-    start_in(cfg, out, rep)
+    start_in(cfg, out, rep, outputs)
 }
 
 /// Start `cfg` afresh in `out`, replacing whatever partial start is there (a planned
 /// `config.json`, or a start killed before its first checkpoint).
-fn start_in(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary> {
+fn start_in(cfg: &TrainConfig, out: &Path, rep: &Reporter, outputs: &Outputs) -> Result<RunSummary> {
     std::fs::create_dir_all(out).map_err(|e| Error::io_write(out, e))?;
     let mut run = Run::new(cfg.clone(), out, None)?;
     run.write_config()?;
+    run.write_variant(outputs)?;
     run.progress.write()?;
+    run.open_tensorboard(outputs)?;
     run.checkpoint()?;
     run.train_to_end(rep)
 }
 
 /// Run `cfg` in `out` to its end: from its checkpoint when it has one (the settings there
 /// must be `cfg`), else from the start. What `psoc sweep run` calls for each run.
-pub fn start_or_resume(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<RunSummary> {
+pub fn start_or_resume(
+    cfg: &TrainConfig,
+    out: &Path,
+    rep: &Reporter,
+    outputs: &Outputs,
+) -> Result<RunSummary> {
     if !out.join("checkpoint.bin").exists() {
-        return start_in(cfg, out, rep);
+        return start_in(cfg, out, rep, outputs);
     }
     let cpath = out.join("config.json");
     let text = std::fs::read_to_string(&cpath).map_err(|e| Error::io_read(&cpath, e))?;
@@ -183,16 +211,26 @@ pub fn start_or_resume(cfg: &TrainConfig, out: &Path, rep: &Reporter) -> Result<
             out.display()
         )));
     }
-    resume(out, rep)
+    resume_with(out, rep, outputs)
 }
 
 /// Continue the run in `out` from its last checkpoint.
 pub fn resume(out: &Path, rep: &Reporter) -> Result<RunSummary> {
+    resume_with(out, rep, &Outputs::default())
+}
+
+/// [`resume`], writing `outputs` too. A `variant.json` the folder holds is kept as it is (a run
+/// started before variant.json existed gets one).
+pub fn resume_with(out: &Path, rep: &Reporter, outputs: &Outputs) -> Result<RunSummary> {
     let cpath = out.join("config.json");
     let text = std::fs::read_to_string(&cpath).map_err(|e| Error::io_read(&cpath, e))?;
     let cfg = TrainConfig::resolve(Some((&text, &cpath.display().to_string())), &[])?;
     let mut r = Reader::open(&out.join("checkpoint.bin"))?;
     let mut run = Run::new(cfg, out, Some(&mut r))?;
+    if !out.join(VARIANT).exists() {
+        run.write_variant(outputs)?;
+    }
+    run.open_tensorboard(outputs)?;
     run.train_to_end(rep)
 }
 
@@ -203,6 +241,7 @@ pub fn run_many(
     runs: Vec<(TrainConfig, PathBuf, bool)>,
     jobs: usize,
     plain: bool,
+    outputs: &Outputs,
 ) -> Vec<Result<RunSummary>> {
     let n = runs.len();
     let group = (!plain && std::io::stderr().is_terminal()).then(MultiProgress::new);
@@ -230,9 +269,9 @@ pub fn run_many(
                         None => Reporter::auto(&label, true),
                     };
                     let r = if resume_it {
-                        resume(&out, &rep)
+                        resume_with(&out, &rep, outputs)
                     } else {
-                        start(&cfg, &out, &rep)
+                        start_with(&cfg, &out, &rep, outputs)
                     };
                     results.lock().unwrap()[i] = Some(r);
                 }
@@ -303,6 +342,7 @@ impl Run {
             calibration,
             host_log: HostLog::new(&out.join(HOST_LOG)),
             host_epoch: None,
+            tensorboard: None,
             out: out.to_path_buf(),
             plan,
             dropout,
@@ -351,6 +391,31 @@ impl Run {
         });
         let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::internal(e.to_string()))?;
         crate::report::write_atomic(&self.out.join("config.json"), text.as_bytes())
+    }
+
+    /// `variant.json` ([`super::variant`]), named `outputs.exp_name` or after the run's folder.
+    fn write_variant(&self, outputs: &Outputs) -> Result<()> {
+        let name = outputs.exp_name.clone().unwrap_or_else(|| folder_name(&self.out));
+        let sha = crate::report::sha256_hex(self.plan.model_text.as_bytes());
+        let arch = uses_architecture(&self.cfg).then_some(Architecture {
+            name: &self.plan.model.name,
+            sha256: &sha,
+        });
+        crate::report::write_json(&self.out.join(VARIANT), &variant(&self.cfg, &name, arch)?)
+    }
+
+    /// Open the event file when `outputs` asks for one or the folder already has `tb/`: written
+    /// afresh from the progress rows the run holds now (none at a start; a resumed run's kept rows).
+    fn open_tensorboard(&mut self, outputs: &Outputs) -> Result<()> {
+        if outputs.tensorboard || self.out.join(TB_DIR).is_dir() {
+            self.tensorboard = Some(Tensorboard::open(
+                &self.out,
+                self.cfg.algo,
+                self.progress.header(),
+                &self.progress.numeric_rows(),
+            )?);
+        }
+        Ok(())
     }
 
     fn checkpoint(&self) -> Result<()> {
@@ -518,6 +583,13 @@ impl Run {
             }
             self.epoch += 1;
             self.progress.push(&row)?;
+            // After the row and before the checkpoint: the events never run ahead of
+            // progress.csv, and a resume rewrites them from the rows it keeps.
+            if let Some(tb) = &mut self.tensorboard
+                && let Some(values) = self.progress.last_numeric_row()
+            {
+                tb.push(&values)?;
+            }
             if let Some(h) = self.host_epoch.take() {
                 self.host_log.push(&h)?;
             }
@@ -608,6 +680,14 @@ impl Run {
             }
         }
     }
+}
+
+/// The last component of a run folder's path (its absolute path's, for `.` and the like).
+fn folder_name(out: &Path) -> String {
+    let named = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned());
+    named(out)
+        .or_else(|| std::fs::canonicalize(out).ok().as_deref().and_then(named))
+        .unwrap_or_else(|| "run".into())
 }
 
 fn skip_bits(src: &mut dyn MaskSource, mut n: u64) -> Result<()> {
