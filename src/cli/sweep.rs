@@ -434,6 +434,19 @@ pub fn run(a: &Args) -> Result<()> {
                 ));
             }
             let out = out.unwrap_or_else(|| abs.join("report"));
+            // rliable's score_dict over the whole grid (the environments are its tasks), under the
+            // primary metric when there is one, else the report's final value.
+            let how = match &design {
+                Some(d) => crate::sweep::scores::Score::Metric {
+                    column: d.column.clone(),
+                    metric: d.metric,
+                },
+                None => crate::sweep::scores::Score::Final {
+                    column: column.clone(),
+                    last: *last,
+                },
+            };
+            let scores = crate::sweep::scores::scores(&p, &how)?;
             let facets = report::facets(&p, by.as_deref())?;
             for (name, sub) in &facets {
                 let (settings, ctrl) = report::plan_settings(sub, &control)
@@ -485,6 +498,13 @@ pub fn run(a: &Args) -> Result<()> {
                 let files = files.join(", ");
                 println!("\nwritten to {} ({files})\n", dest.display());
             }
+            let files = scores.write(&out)?.join(", ");
+            println!(
+                "rliable's scores ({}; tasks {}) written to {} ({files})",
+                scores.score,
+                scores.tasks.join(", "),
+                out.display()
+            );
             Ok(())
         }
         Cmd::Power {

@@ -8,6 +8,7 @@
 //! * [`state`]: what the files of a run folder say: pending, running, done, failed;
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
+//! * [`scores`]: `scores.json`, every setting's runs × tasks scores in rliable's shape;
 //! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
 //! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
 //! * [`pilot`]: candidate evaluation protocols and metrics replayed on finished grids;
@@ -35,6 +36,7 @@ pub mod plan;
 pub mod power;
 pub mod recorded;
 pub mod report;
+pub mod scores;
 pub mod sequential;
 pub mod slurm;
 pub mod state;

@@ -128,6 +128,12 @@ fn read_run(dir: &Path, column: &str) -> Result<RunData> {
     })
 }
 
+/// A run's final value: the mean of its column over the last `last` epochs (all of them when it
+/// has fewer).
+pub fn final_of(col: &[f64], last: usize) -> f64 {
+    mean(&col[col.len().saturating_sub(last)..])
+}
+
 fn mean(v: &[f64]) -> f64 {
     if v.is_empty() {
         f64::NAN
@@ -151,10 +157,7 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
             .map(|r| read_run(r, column))
             .collect::<Result<_>>()?;
         let n_ep = data.iter().map(|d| d.col.len()).min().unwrap_or(0);
-        let finals: Vec<f64> = data
-            .iter()
-            .map(|d| mean(&d.col[d.col.len().saturating_sub(last)..]))
-            .collect();
+        let finals: Vec<f64> = data.iter().map(|d| final_of(&d.col, last)).collect();
         let mut cm = Vec::new();
         let mut ch = Vec::new();
         let mut cs = Vec::new();
