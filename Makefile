@@ -1,7 +1,7 @@
 # Two entry points for a fresh machine (see README.md):
 #   make run   — the main job on the embedded defaults
 #   make test  — the whole test suite, setting up what it needs first
-.PHONY: run test build bench setup
+.PHONY: run test build bench setup test-tools
 
 CARGO ?= cargo
 OUT ?= out/epp
@@ -28,3 +28,13 @@ test: setup
 
 bench: setup
 	$(CARGO) bench
+
+# The RL tools' readers on psoc's run folders (tests/python/test_run_tools.py): viskit's loader,
+# tbparse and TensorBoard's event reader, rliable. pip leaves what is installed alone, so this is
+# idempotent. viskit 0.0.3 on PyPI names plotly by a GitHub tarball, which pip refuses from PyPI;
+# its loader (viskit.core) needs only numpy, so it goes in without its dependencies. rliable's
+# arch (< 8) breaks on import under pandas 3 (its deprecate_kwarg), hence pandas < 3.
+test-tools: build
+	python3 -m pip install -q tbparse rliable pytest numpy "pandas<3"
+	python3 -m pip install -q --no-deps viskit==0.0.3
+	python3 -m pytest -q tests/python
