@@ -99,7 +99,7 @@ impl clap::FromArgMatches for SettingArgs {
                 FlagValue::Path => m.get_one::<PathBuf>(id).map(|v| json!(v)),
                 FlagValue::Count => m.get_one::<u64>(id).map(|v| json!(v)),
                 FlagValue::Number => m.get_one::<f64>(id).map(|v| json!(v)),
-                FlagValue::Switch => m.get_flag(id).then(|| json!(true)),
+                FlagValue::Switch => m.get_flag(id).then_some(Value::Bool(true)),
                 FlagValue::Bool => m.get_one::<bool>(id).map(|v| json!(v)),
                 FlagValue::OnOff => m.get_one::<String>(id).map(|v| json!(v == "on")),
                 FlagValue::Widths => m

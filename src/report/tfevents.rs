@@ -26,7 +26,7 @@ pub const FILE_VERSION: &str = "brain.Event:2";
 /// TFRecord's masked CRC-32C of `bytes`.
 pub fn masked_crc32c(bytes: &[u8]) -> u32 {
     let c = crc32c::crc32c(bytes);
-    (c.rotate_right(15)).wrapping_add(0xa282_ead8)
+    c.rotate_right(15).wrapping_add(0xa282_ead8)
 }
 
 /// Append one TFRecord record holding `data` to `out`.
@@ -235,7 +235,7 @@ mod tests {
         // are also what TensorBoard's own Python implementation gives
         // (tensorboard.compat.tensorflow_stub.pywrap_tensorflow.masked_crc32c).
         let c: u32 = 0xe306_9283;
-        assert_eq!((c >> 15) | (c << 17), 0x2507_c60d);
+        assert_eq!(c.rotate_right(15), 0x2507_c60d);
         assert_eq!(masked_crc32c(b"123456789"), 0xc78a_b0e5);
         assert_eq!(masked_crc32c(&3u64.to_le_bytes()), 0x0e49_99b0);
         assert_eq!(masked_crc32c(b"abc"), 0x21f1_576e);

@@ -285,7 +285,7 @@ mod tests {
             .join(TB_DIR)
             .join("events.out.tfevents.9999999999.x.psoc");
         std::fs::write(&stray, b"").unwrap();
-        let tb = Tensorboard::open(d.path(), Algo::Trpo, &h, &[r1.clone()]).unwrap();
+        let tb = Tensorboard::open(d.path(), Algo::Trpo, &h, std::slice::from_ref(&r1)).unwrap();
         assert_eq!(tb.path(), path);
         assert!(!stray.exists());
         let again = read(&path);
