@@ -3,7 +3,8 @@
 #   make test  — the whole test suite, setting up what it needs first
 # and the Python package's (docs/python.md):
 #   make test-python — install python/ and what its tests need, then run them
-.PHONY: run test build bench setup test-python
+#   make test-tools  — the RL tools (viskit, tbparse, rliable) reading psoc's run folders
+.PHONY: run test build bench setup test-python test-tools
 
 CARGO ?= cargo
 PYTHON ?= python3
@@ -41,3 +42,13 @@ test-python: build
 	$(PIP_INSTALL) ./python
 	$(PIP_INSTALL) torch stable-baselines3 "gymnasium[mujoco]" pytest
 	$(PYTHON) -m pytest -q python/tests
+
+# The RL tools' readers on psoc's run folders (tests/python/test_run_tools.py): viskit's loader,
+# tbparse and TensorBoard's event reader, rliable. pip leaves what is installed alone, so this is
+# idempotent. viskit 0.0.3 on PyPI names plotly by a GitHub tarball, which pip refuses from PyPI;
+# its loader (viskit.core) needs only numpy, so it goes in without its dependencies. rliable's
+# arch (< 8) breaks on import under pandas 3 (its deprecate_kwarg), hence pandas < 3.
+test-tools: build
+	$(PIP_INSTALL) tbparse rliable pytest numpy "pandas<3"
+	$(PIP_INSTALL) --no-deps viskit==0.0.3
+	$(PYTHON) -m pytest -q tests/python
