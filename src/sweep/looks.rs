@@ -268,9 +268,9 @@ fn scores(plan: &Plan, ranks: &[Option<usize>], n: usize, d: &Decision) -> Resul
     Ok(Some(v))
 }
 
-/// A finished run's score under `metric` from its progress.csv column (a finished run's rows
-/// are its epochs).
-pub fn run_score(dir: &Path, column: &str, metric: Metric) -> Result<f64> {
+/// The column `column` of the progress.csv in `dir`, one value per epoch; a missing column is an
+/// error naming the file and the columns there are.
+pub fn run_column(dir: &Path, column: &str) -> Result<Vec<f64>> {
     let p = dir.join("progress.csv");
     let (h, rows) = progress::read(&p)?;
     let i = h.iter().position(|c| c == column).ok_or_else(|| {
@@ -280,7 +280,14 @@ pub fn run_score(dir: &Path, column: &str, metric: Metric) -> Result<f64> {
             h.join(", ")
         ))
     })?;
-    let col: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+    Ok(rows.iter().map(|r| r[i]).collect())
+}
+
+/// A finished run's score under `metric` from its progress.csv column (a finished run's rows
+/// are its epochs).
+pub fn run_score(dir: &Path, column: &str, metric: Metric) -> Result<f64> {
+    let p = dir.join("progress.csv");
+    let col = run_column(dir, column)?;
     let s = metric.score(&evaluations(&col), col.len());
     if s.is_nan() {
         return Err(Error::bad_input(format!(

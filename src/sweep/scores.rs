@@ -16,7 +16,6 @@ use super::plan::{Plan, setting_label};
 use super::state::{State, state};
 use crate::error::{Error, Result};
 use crate::report::write_json;
-use crate::train::progress;
 use serde::{Serialize, Serializer};
 use std::path::Path;
 
@@ -43,16 +42,7 @@ impl Score {
         let column = match self {
             Score::Metric { column, .. } | Score::Final { column, .. } => column,
         };
-        let p = dir.join("progress.csv");
-        let (h, rows) = progress::read(&p)?;
-        let i = h.iter().position(|c| c == column).ok_or_else(|| {
-            Error::bad_input(format!(
-                "{}: no column `{column}`; valid: {}",
-                p.display(),
-                h.join(", ")
-            ))
-        })?;
-        let col: Vec<f64> = rows.iter().map(|r| r[i]).collect();
+        let col = super::looks::run_column(dir, column)?;
         Ok(match self {
             Score::Metric { metric, .. } => metric.score(&evaluations(&col), col.len()),
             Score::Final { last, .. } => super::report::final_of(&col, *last),
