@@ -48,16 +48,7 @@ impl Architecture {
 
 /// A name made safe for a file name (ASCII letters, digits, `.`, `_`, `-`).
 pub fn file_stem(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let s = report::safe_name(name, ".");
     if s.is_empty() || s.starts_with('.') {
         format!("_{s}")
     } else {

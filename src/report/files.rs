@@ -120,6 +120,20 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     write_atomic(path, s.as_bytes())
 }
 
+/// `name` made safe for a file or job name: every character but ASCII letters, digits, `-`, `_`
+/// and those in `also` becomes `_`.
+pub fn safe_name(name: &str, also: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || also.contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// Hex SHA-256 of bytes (identifies the hardware file a result came from).
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::{Digest, Sha256};

@@ -112,17 +112,7 @@ pub fn write_script(plan: &Plan, opt: &SlurmOptions, exe: &Path) -> Result<Optio
         plan.runs.len()
     );
     s += "# Each task runs one run; a requeued task resumes it from its checkpoint.\n";
-    let name: String = plan
-        .name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let name = crate::report::safe_name(&plan.name, "");
     s += &format!("#SBATCH --job-name=psoc-{name}\n");
     let mut array = array_list(&todo);
     if let Some(k) = opt.max_parallel {

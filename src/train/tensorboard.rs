@@ -64,17 +64,7 @@ fn start_of(path: &Path) -> Option<u64> {
 /// The host's name as it goes into a file name (anything but `[A-Za-z0-9_-]` becomes `_`).
 fn host() -> String {
     let h = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
-    let h: String = h
-        .trim()
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let h = crate::report::safe_name(h.trim(), "");
     if h.is_empty() { "localhost".into() } else { h }
 }
 
