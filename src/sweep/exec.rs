@@ -97,6 +97,24 @@ pub fn exp_name(plan: &Plan, r: &Run) -> String {
     format!("{}_{id}", plan.name)
 }
 
+/// One line on a look just taken: how many of its open comparisons it closed, by verdict (the
+/// last look closes every one, most often as inconclusive, which is not a decision).
+fn look_summary(l: &super::looks::Look) -> String {
+    use super::looks::Verdict;
+    let count = |v: Verdict| l.tested.iter().filter(|t| t.decided == Some(v)).count();
+    let closed = l.tested.iter().filter(|t| t.decided.is_some()).count();
+    format!(
+        "look {} taken ({} seeds per setting): {closed} of {} open comparisons closed ({} better, {} worse, {} equivalent, {} inconclusive)",
+        l.look,
+        l.n,
+        l.tested.len(),
+        count(Verdict::Better),
+        count(Verdict::Worse),
+        count(Verdict::Equivalent),
+        count(Verdict::Inconclusive)
+    )
+}
+
 /// Run the runs of `plan` that are not finished, `opt.jobs` at a time. Each run's result is
 /// the same whatever the number of jobs or runners, since every run is deterministic and runs
 /// once. A grid with a `decision` runs look by look ([`super::looks`]): the runs its next look
@@ -116,13 +134,7 @@ pub fn run(plan: &Plan, opt: &RunOptions) -> Result<Outcome> {
         total.skipped = out.skipped;
         let taken = super::looks::take_ready(plan)?;
         for l in &taken {
-            let decided = l.tested.iter().filter(|t| t.decided.is_some()).count();
-            eprintln!(
-                "look {} taken ({} seeds per setting): {decided} of {} open comparisons decided",
-                l.look,
-                l.n,
-                l.tested.len()
-            );
+            eprintln!("{}", look_summary(l));
         }
         if taken.is_empty() && !progressed {
             break;
@@ -238,4 +250,44 @@ pub fn status(plan: &Plan) -> Result<Vec<RunStatus>> {
             }
         })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::looks::{Look, Tested, Verdict};
+    use super::look_summary;
+
+    /// The line on a look counts each verdict apart, so a last look that closes every
+    /// comparison as inconclusive does not read as if it had decided them.
+    #[test]
+    fn look_summary_counts_each_verdict() {
+        let t = |decided| Tested {
+            setting: "a=1".into(),
+            n: 30,
+            n_control: 30,
+            fraction: 1.0,
+            mean: 1.0,
+            control_mean: 1.0,
+            diff: 0.0,
+            se: 1.0,
+            df: 58.0,
+            p_superiority: 1.0,
+            p_equivalence: 1.0,
+            decided,
+        };
+        let l = Look {
+            look: 2,
+            n: 30,
+            tested: vec![
+                t(Some(Verdict::Inconclusive)),
+                t(Some(Verdict::Inconclusive)),
+                t(Some(Verdict::Worse)),
+                t(None),
+            ],
+        };
+        assert_eq!(
+            look_summary(&l),
+            "look 2 taken (30 seeds per setting): 3 of 4 open comparisons closed (0 better, 1 worse, 0 equivalent, 2 inconclusive)"
+        );
+    }
 }
