@@ -10,8 +10,9 @@
 //! - kind `lfsr`: one LFSR bank per probability, its comparators at p;
 //! - the baseline β (and kind `software`): the host's software RNG at each p.
 //!
-//! A bank is one lane ([`Lanes::One`], a single switch per probability) or the file's lanes
-//! ([`Lanes::File`], for a workload with one probability and a high demand).
+//! A bank is one lane ([`Lanes::One`], a single switch per probability, paying 1/L of the
+//! file's noise-source power and leakage, which the file gives for its L lanes together) or the
+//! file's lanes ([`Lanes::File`], for a workload with one probability and a high demand).
 //!
 //! The host's compute is charged once (on the first supply); each supply's stalls, bus waits
 //! and software-RNG cycles are charged by that supply while the others wait
@@ -33,7 +34,14 @@ pub fn supply_seed(seed: u64, k: u64) -> u64 {
 /// How many lanes each probability's bank has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Lanes {
-    /// One lane: a single probabilistic switch per probability.
+    /// One lane: a single probabilistic switch (or LFSR lane) per probability, 1/L of the
+    /// file's lane array ([`HwModel::one_lane`]). It pays 1/L of the two figures the file gives
+    /// for all L lanes together: the noise sources' power (`pcmos.noise_source_power_w`, one
+    /// amplifier per lane; charging the whole figure made a single switch pay 32 amplifiers on
+    /// `pcmos-sa1100`) and the coprocessor's leakage (`leakage_power_w`, PCMOS and LFSR alike).
+    /// Every other price is per event and stays: FIFO energies per word, the bus's per
+    /// transfer, C·Vdd² and the latch per evaluation, the LFSR's per step and comparison. Each
+    /// bank keeps a FIFO and a bus word of its own.
     One,
     /// The file's `mask_generator.lanes`, all at the one probability.
     File,
@@ -67,14 +75,11 @@ impl Supplies {
         } else {
             model.mask_generator.kind()
         };
-        let mut bank = model.clone();
-        let mut lanes = 1;
-        if let Some(c) = bank.mask_generator.coproc_mut() {
-            if shape.lanes == Lanes::One {
-                c.lanes = 1;
-            }
-            lanes = c.lanes;
-        }
+        let bank = match shape.lanes {
+            Lanes::One => model.one_lane(),
+            Lanes::File => model.clone(),
+        };
+        let lanes = bank.mask_generator.coproc().map_or(1, |c| c.lanes);
         let what = shape.what;
         let (mut socs, mut invert, mut of) = (Vec::new(), Vec::new(), BTreeMap::new());
         for (k, &p) in ps.iter().enumerate() {
@@ -192,5 +197,72 @@ impl Supplies {
             l.merge(&o);
         }
         l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chip::ledger::Entry;
+    use std::path::Path;
+
+    fn shipped(file: &str) -> HwModel {
+        HwModel::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("hw-models").join(file)).unwrap()
+    }
+
+    /// Energy per counted event of a ledger entry (per coprocessor cycle for the noise source
+    /// and the leakage), after 50 rounds of a 64-bit request at each probability.
+    fn per_cycle(model: &HwModel, lanes: Lanes, entry: Entry) -> f64 {
+        let ps = [0.3, 0.8];
+        let shape = Shape { lanes, what: "p" };
+        let mut s = Supplies::new(model, &ps, 7, false, shape).unwrap();
+        for _ in 0..50 {
+            s.compute(100).unwrap();
+            for p in ps {
+                s.bits(p, 64).unwrap();
+            }
+        }
+        let t = s.ledger().get(entry);
+        assert!(t.count > 0 && t.energy_j > 0.0, "{entry:?}: {t:?}");
+        t.energy_j / t.count as f64
+    }
+
+    /// A one-lane bank pays its lane's share of what the file gives for all its lanes: 1/L of
+    /// the noise sources' power per active cycle (PCMOS) and 1/L of the leakage per cycle
+    /// (PCMOS and LFSR); the file's lanes pay the whole.
+    #[test]
+    fn a_one_lane_bank_pays_one_lanes_noise_source_and_leakage() {
+        for file in ["pcmos-sa1100.json", "pcmos-modern.json", "cmos-lfsr.json"] {
+            let m = shipped(file);
+            let c = m.mask_generator.coproc().unwrap();
+            let (l, f) = (f64::from(c.lanes), c.clock_hz);
+            let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-12;
+            let shape = Shape {
+                lanes: Lanes::One,
+                what: "p",
+            };
+            assert_eq!(Supplies::new(&m, &[0.8], 1, false, shape).unwrap().switches(), 1);
+            let leak = c.leakage_power_w / f;
+            let got = per_cycle(&m, Lanes::One, Entry::CoprocLeakage);
+            assert!(
+                close(got, leak / l),
+                "{file}: leakage {got} J a cycle, want {}",
+                leak / l
+            );
+            let got = per_cycle(&m, Lanes::File, Entry::CoprocLeakage);
+            assert!(close(got, leak), "{file}: leakage {got} J a cycle, want {leak}");
+            if let Some(p) = m.mask_generator.pcmos() {
+                // No delay block on these files: the lanes run at `clock_hz`.
+                let noise = p.noise_source_power_w / f;
+                let got = per_cycle(&m, Lanes::One, Entry::NoiseSource);
+                assert!(
+                    close(got, noise / l),
+                    "{file}: noise {got} J a cycle, want {}",
+                    noise / l
+                );
+                let got = per_cycle(&m, Lanes::File, Entry::NoiseSource);
+                assert!(close(got, noise), "{file}: noise {got} J a cycle, want {noise}");
+            }
+        }
     }
 }

@@ -368,6 +368,19 @@ mod tests {
             "coprocessor gains {g:?}, per-bit ratio {want}"
         );
         assert!(2.0 < g[0] && g[0] < g[1] && g[1] < g[2], "{g:?}");
+        // rnn and pca run one-lane banks, each paying one lane's noise source and leakage
+        // (`HwModel::one_lane`), so they compare as the generators do per bit (charged the
+        // file's 32 amplifiers, a PCMOS lane put them at 0.36 and 0.31).
+        assert_eq!(r.rows[3].workload, "rnn (defaults)");
+        assert_eq!(r.rows[4].workload, "pca (defaults)");
+        for k in [3, 4] {
+            assert!(
+                (g[k] / want - 1.0).abs() < 0.1,
+                "{}: coprocessor gain {}, per-bit ratio {want}",
+                r.rows[k].workload,
+                g[k]
+            );
+        }
         for row in &r.rows[..3] {
             assert_eq!(
                 row.architecture.coprocessor.time_s,

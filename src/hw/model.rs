@@ -223,7 +223,8 @@ pub struct CoprocParams {
     /// Whether a full FIFO gates the lanes' clock (true) or the lanes keep evaluating and
     /// their bits are discarded (false).
     pub clock_gating: bool,
-    /// Static leakage power of the whole coprocessor, W. Range [0, 10].
+    /// Static leakage power of the whole coprocessor (all its lanes), W; a one-lane bank
+    /// ([`HwModel::one_lane`]) pays 1/`lanes` of it. Range [0, 10].
     pub leakage_power_w: f64,
     /// The bus from the FIFO to the host.
     pub bus: BusParams,
@@ -435,7 +436,9 @@ pub struct PcmosParams {
     pub vdd_max_v: f64,
     /// Energy of the sampling latch per evaluation, J. Range [0, 1e-9].
     pub latch_energy_j: f64,
-    /// Power drawn by the noise source (amplifier) while the coprocessor runs, W. Range [0, 10].
+    /// Power drawn by the noise sources (amplifiers) of all lanes together while the
+    /// coprocessor runs, W; a one-lane bank ([`HwModel::one_lane`]) pays 1/`lanes` of it.
+    /// Range [0, 10].
     pub noise_source_power_w: f64,
     pub activity: Activity,
     /// The Table-1 function of each switch.
@@ -795,6 +798,34 @@ impl HwModel {
     /// (and with the same messages, naming the JSON path) as a file gets when it loads.
     pub fn validate(&self) -> Result<()> {
         raw::HwModel::from(self).check().map(drop)
+    }
+
+    /// One lane of this architecture's coprocessor: the bank of a workload that needs a single
+    /// switch (or LFSR lane) per probability (`epp::supplies`, `Lanes::One`). A one-lane bank
+    /// is 1/L of the file's lane array (L = the file's `mask_generator.lanes`), so `lanes`
+    /// becomes 1 and the two figures the file gives for all L lanes together are scaled by 1/L:
+    /// `leakage_power_w` (PCMOS and LFSR) and `pcmos.noise_source_power_w` (one amplifier per
+    /// lane, `docs/hw-models.md`). Nothing else is a whole-array figure, so nothing else
+    /// changes: the FIFO energies are per word, the bus's per transfer, C·Vdd² and the latch
+    /// per evaluation, the LFSR's per step and per comparison; the clock, the FIFO's depth and
+    /// the bus width are the bank's shape, and σ, the supply and the non-idealities are a
+    /// switch's own. The leakage's 1/L share also takes 1/L of the FIFO's and the control's
+    /// leakage, which a one-lane bank still has in full: slightly optimistic, by at most the
+    /// file's whole leakage (1 µW on `pcmos-sa1100`, against the lane's 50 µW amplifier). The
+    /// result is valid (one lane divides any bus width). A software architecture has no lanes
+    /// and comes back unchanged.
+    pub fn one_lane(&self) -> HwModel {
+        let mut m = self.clone();
+        let Some(c) = m.mask_generator.coproc_mut() else {
+            return m;
+        };
+        let l = f64::from(c.lanes);
+        c.lanes = 1;
+        c.leakage_power_w /= l;
+        if let Some(p) = m.mask_generator.pcmos_mut() {
+            p.noise_source_power_w /= l;
+        }
+        m
     }
 }
 
@@ -1372,6 +1403,43 @@ pub(crate) mod tests {
         let mut m = HwModel::default_model();
         m.mask_generator = Generator::Software;
         m.validate().unwrap();
+    }
+
+    /// A one-lane bank is 1/L of the file's lanes: one lane, 1/L of the leakage and (PCMOS)
+    /// of the noise sources' power, every other field as the file gives it; still valid.
+    #[test]
+    fn one_lane_takes_a_lanes_share_of_the_whole_array_figures() {
+        let mut seen = [false; 2];
+        for (name, m) in shipped() {
+            let one = m.one_lane();
+            let Some(c) = m.mask_generator.coproc() else {
+                assert_eq!(one, m, "{name}: software has no lanes");
+                continue;
+            };
+            one.validate().unwrap();
+            let l = f64::from(c.lanes);
+            assert!(l > 1.0, "{name}: a shipped coprocessor has several lanes");
+            let mut want = m.clone();
+            let wc = want.mask_generator.coproc_mut().unwrap();
+            wc.lanes = 1;
+            wc.leakage_power_w = c.leakage_power_w / l;
+            if let Some(p) = want.mask_generator.pcmos_mut() {
+                p.noise_source_power_w = m.mask_generator.pcmos().unwrap().noise_source_power_w / l;
+                seen[0] = true;
+            } else {
+                seen[1] = true;
+            }
+            assert_eq!(one, want, "{name}");
+        }
+        assert_eq!(seen, [true, true], "a shipped PCMOS and a shipped LFSR file");
+        // pcmos-sa1100: 1.6 mW for 32 amplifiers is 50 µW for one.
+        let one = HwModel::default_model().one_lane();
+        let p = one.mask_generator.pcmos().unwrap();
+        assert!(
+            (p.noise_source_power_w - 50e-6).abs() < 1e-18,
+            "{}",
+            p.noise_source_power_w
+        );
     }
 
     /// The 0.25 µm delay block of `hw-models/pcmos-sa1100-delay.json` (also the chip's tests').
