@@ -353,20 +353,8 @@ pub fn evaluate(model: &HwModel, net: &Net, cost: SamplerCost, samples: u64, see
             net.file.name
         )));
     }
-    let mut arch = Supplies::new(
-        model,
-        &ps,
-        seed,
-        model.mask_generator.kind() == GenKind::Software,
-        SHAPE,
-    )
-    .map_err(|e| {
-        e.context(format!(
-            "architecture `{}`, network `{}`",
-            model.name, net.file.name
-        ))
-    })?;
-    let mut base = Supplies::new(model, &ps, seed, true, SHAPE)?;
+    let what = format!("network `{}`", net.file.name);
+    let (mut arch, mut base) = Supplies::pair(model, &ps, &ps, seed, SHAPE, &what)?;
     let a = sample(net, &mut arch, cost, samples)?;
     let b = sample(net, &mut base, cost, samples)?;
     let det = a.ledger.get(crate::chip::ledger::Entry::HostCompute).count;

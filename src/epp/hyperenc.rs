@@ -285,9 +285,7 @@ pub fn evaluate(model: &HwModel, p: &HyperencParams, seed: u64) -> Result<Hypere
     let kind = model.mask_generator.kind();
     let debias = kind == GenKind::Pcmos;
     let pa = if debias { p.raw_p } else { 0.5 };
-    let mut arch = Supplies::new(model, &[pa], seed, kind == GenKind::Software, SHAPE)
-        .map_err(|e| e.context(format!("architecture `{}`, epp hyperenc", model.name)))?;
-    let mut base = Supplies::new(model, &[0.5], seed, true, SHAPE)?;
+    let (mut arch, mut base) = Supplies::pair(model, &[pa], &[0.5], seed, SHAPE, "epp hyperenc")?;
     let switches = arch.switches();
     let fair = |sup, p_s, debias| FairBits {
         sup,

@@ -26,7 +26,7 @@
 use super::apps::{App, AppEpp, AppInfo, Column, Side, check_range, compare};
 use super::supplies::{Lanes, Shape, Supplies};
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::HwModel;
 use serde::{Deserialize, Serialize};
 
 pub const MIN_SIZE: u64 = 4;
@@ -189,15 +189,7 @@ pub type PcaEpp = AppEpp<PcaParams, PcaOutcome>;
 pub fn evaluate(model: &HwModel, p: &PcaParams, seed: u64) -> Result<PcaEpp> {
     p.validate()?;
     let ps = [p.noise];
-    let mut arch = Supplies::new(
-        model,
-        &ps,
-        seed,
-        model.mask_generator.kind() == GenKind::Software,
-        SHAPE,
-    )
-    .map_err(|e| e.context(format!("architecture `{}`, epp pca", model.name)))?;
-    let mut base = Supplies::new(model, &ps, seed, true, SHAPE)?;
+    let (mut arch, mut base) = Supplies::pair(model, &ps, &ps, seed, SHAPE, "epp pca")?;
     let a = run(p, &mut arch)?;
     let b = run(p, &mut base)?;
     let info = AppInfo {

@@ -43,7 +43,7 @@
 use super::apps::{App, AppEpp, AppInfo, Column, InstanceRng, Side, check_range, compare};
 use super::supplies::{Lanes, Shape, Supplies};
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::HwModel;
 use serde::{Deserialize, Serialize};
 
 pub const MAX_NEURONS: u64 = 4096;
@@ -420,15 +420,7 @@ pub fn evaluate(model: &HwModel, p: &RnnParams, seed: u64) -> Result<RnnEpp> {
     if ps.is_empty() {
         return Err(Error::internal("a graph with edges has a degree ≥ 1"));
     }
-    let mut arch = Supplies::new(
-        model,
-        &ps,
-        seed,
-        model.mask_generator.kind() == GenKind::Software,
-        SHAPE,
-    )
-    .map_err(|e| e.context(format!("architecture `{}`, epp rnn", model.name)))?;
-    let mut base = Supplies::new(model, &ps, seed, true, SHAPE)?;
+    let (mut arch, mut base) = Supplies::pair(model, &ps, &ps, seed, SHAPE, "epp rnn")?;
     let (a, b) = run(
         &inst,
         p,

@@ -117,6 +117,27 @@ impl Supplies {
         })
     }
 
+    /// A workload's two sides, built alike: the architecture's supplies at `ps` (the host's
+    /// RNG when `model` is a software architecture) and the baseline's at `base_ps` — the same
+    /// probabilities, unless the architecture draws others than the baseline (hyper-encryption
+    /// on PCMOS: raw bits at p ≠ ½ that the host debiases, against the baseline's ½). A supply
+    /// the architecture cannot make is reported as "architecture `NAME`, {`what`}: …"; the
+    /// baseline's errors come as they are.
+    pub fn pair(
+        model: &HwModel,
+        ps: &[f64],
+        base_ps: &[f64],
+        seed: u64,
+        shape: Shape,
+        what: &str,
+    ) -> Result<(Supplies, Supplies)> {
+        let software = model.mask_generator.kind() == GenKind::Software;
+        let arch = Supplies::new(model, ps, seed, software, shape)
+            .map_err(|e| e.context(format!("architecture `{}`, {what}", model.name)))?;
+        let base = Supplies::new(model, base_ps, seed, true, shape)?;
+        Ok((arch, base))
+    }
+
     /// Supplies (one per distinct probability).
     pub fn len(&self) -> usize {
         self.socs.len()
