@@ -32,15 +32,6 @@ pub enum Activation {
 }
 
 impl Activation {
-    #[inline]
-    fn apply(self, z: f64) -> f64 {
-        match self {
-            Activation::Relu => z.max(0.0),
-            Activation::Tanh => z.tanh(),
-            Activation::Linear => z,
-        }
-    }
-
     /// dy/dz written in terms of the output y (so z need not be stored).
     #[inline]
     fn slope_from_output(self, y: f64) -> f64 {
@@ -519,12 +510,15 @@ impl Mlp {
             {
                 let main: &[f64] = if k == 0 { input } else { &tape.ys[k - 1] };
                 let extra_here = matches!(self.spec.concat, Some(c) if c.layer == k);
-                for b in 0..batch {
-                    let row = &mut x[b * s.n_in..(b + 1) * s.n_in];
-                    row[..s.n_main].copy_from_slice(&main[b * s.n_main..(b + 1) * s.n_main]);
-                    if extra_here {
+                if extra_here {
+                    for b in 0..batch {
+                        let row = &mut x[b * s.n_in..(b + 1) * s.n_in];
+                        row[..s.n_main].copy_from_slice(&main[b * s.n_main..(b + 1) * s.n_main]);
                         row[s.n_main..].copy_from_slice(&extra[b * ed..(b + 1) * ed]);
                     }
+                } else {
+                    // n_in = n_main: the rows are contiguous, one copy for the batch.
+                    x.copy_from_slice(&main[..batch * s.n_in]);
                 }
                 if tape.masked && self.mask_offset[k] != usize::MAX {
                     apply_masks(
@@ -544,11 +538,7 @@ impl Mlp {
             let w = &self.params[s.w.clone()];
             let bias = &self.params[s.b.clone()];
             linalg::gemm_abt(self.backend, batch, s.n_out, s.n_in, &x, w, &mut y);
-            for row in y.chunks_exact_mut(s.n_out) {
-                for (v, &bb) in row.iter_mut().zip(bias) {
-                    *v = s.activation.apply(*v + bb);
-                }
-            }
+            add_bias_activate(&mut y, bias, s.activation);
             tape.xs[k] = x;
             tape.ys[k] = y;
         }
@@ -592,9 +582,7 @@ impl Mlp {
         for k in (0..nl).rev() {
             let s = &self.shapes[k];
             // g becomes ∂L/∂z of layer k.
-            for (gv, &y) in g.iter_mut().zip(&tape.ys[k]) {
-                *gv *= s.activation.slope_from_output(y);
-            }
+            scale_by_slope(&mut g, &tape.ys[k], s.activation);
             if let Some(gr) = grad.as_deref_mut() {
                 linalg::gemm_atb_acc(
                     self.backend,
@@ -645,10 +633,14 @@ impl Mlp {
                         .copy_from_slice(&dx[b * s.n_in + s.n_main..(b + 1) * s.n_in]);
                 }
             }
-            // Next g: the main part of dx.
-            g.clear();
-            for b in 0..batch {
-                g.extend_from_slice(&dx[b * s.n_in..b * s.n_in + s.n_main]);
+            // Next g: the main part of dx (all of it without an extra input: a swap, no copy).
+            if s.n_in == s.n_main {
+                std::mem::swap(&mut g, &mut dx);
+            } else {
+                g.clear();
+                for b in 0..batch {
+                    g.extend_from_slice(&dx[b * s.n_in..b * s.n_in + s.n_main]);
+                }
             }
         }
         if input_grad {
@@ -751,6 +743,36 @@ impl Mlp {
 /// position: kept → ×`inv_keep`, dropped → 0. The position's bits of sample b start at
 /// `b·bits_per_sample + offset`.
 #[allow(clippy::too_many_arguments)]
+/// `y ← act(y + bias)` row by row (`bias` one value per column). One loop per activation, so
+/// that the choice is made once and not per element.
+fn add_bias_activate(y: &mut [f64], bias: &[f64], act: Activation) {
+    let rows = y.chunks_exact_mut(bias.len());
+    match act {
+        Activation::Relu => {
+            rows.for_each(|r| r.iter_mut().zip(bias).for_each(|(v, &b)| *v = (*v + b).max(0.0)))
+        }
+        Activation::Tanh => {
+            rows.for_each(|r| r.iter_mut().zip(bias).for_each(|(v, &b)| *v = (*v + b).tanh()))
+        }
+        Activation::Linear => rows.for_each(|r| r.iter_mut().zip(bias).for_each(|(v, &b)| *v += b)),
+    }
+}
+
+/// `g ← g · act'(y)`, the slope written in terms of the output `y`, one loop per activation.
+fn scale_by_slope(g: &mut [f64], y: &[f64], act: Activation) {
+    let pairs = g.iter_mut().zip(y);
+    match act {
+        // As slope_from_output: the slope is 0 unless y > 0 (NaN included), 1 otherwise.
+        Activation::Relu => pairs.for_each(|(g, &y)| {
+            if !(y > 0.0) {
+                *g *= 0.0;
+            }
+        }),
+        Activation::Tanh => pairs.for_each(|(g, &y)| *g *= 1.0 - y * y),
+        Activation::Linear => {}
+    }
+}
+
 fn apply_masks(
     x: &mut [f64],
     width: usize,
