@@ -739,10 +739,6 @@ impl Mlp {
     }
 }
 
-/// Multiply the first `n_main` columns of each row of `x` (batch × `width`) by the mask of one
-/// position: kept → ×`inv_keep`, dropped → 0. The position's bits of sample b start at
-/// `b·bits_per_sample + offset`.
-#[allow(clippy::too_many_arguments)]
 /// `y ← act(y + bias)` row by row (`bias` one value per column). One loop per activation, so
 /// that the choice is made once and not per element.
 fn add_bias_activate(y: &mut [f64], bias: &[f64], act: Activation) {
@@ -773,6 +769,10 @@ fn scale_by_slope(g: &mut [f64], y: &[f64], act: Activation) {
     }
 }
 
+/// Multiply the first `n_main` columns of each row of `x` (batch × `width`) by the mask of one
+/// position: kept → ×`inv_keep`, dropped → 0. The position's bits of sample b start at
+/// `b·bits_per_sample + offset`.
+#[allow(clippy::too_many_arguments)]
 fn apply_masks(
     x: &mut [f64],
     width: usize,
