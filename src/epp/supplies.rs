@@ -257,32 +257,26 @@ mod tests {
             let m = shipped(file);
             let c = m.mask_generator.coproc().unwrap();
             let (l, f) = (f64::from(c.lanes), c.clock_hz);
-            let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-12;
             let shape = Shape {
                 lanes: Lanes::One,
                 what: "p",
             };
             assert_eq!(Supplies::new(&m, &[0.8], 1, false, shape).unwrap().switches(), 1);
-            let leak = c.leakage_power_w / f;
-            let got = per_cycle(&m, Lanes::One, Entry::CoprocLeakage);
-            assert!(
-                close(got, leak / l),
-                "{file}: leakage {got} J a cycle, want {}",
-                leak / l
-            );
-            let got = per_cycle(&m, Lanes::File, Entry::CoprocLeakage);
-            assert!(close(got, leak), "{file}: leakage {got} J a cycle, want {leak}");
+            // `whole`: the file's figure per coprocessor cycle, which the file's L lanes pay
+            // and one lane pays 1/L of.
+            let check = |entry: Entry, whole: f64| {
+                for (lanes, want) in [(Lanes::One, whole / l), (Lanes::File, whole)] {
+                    let got = per_cycle(&m, lanes, entry);
+                    assert!(
+                        (got / want - 1.0).abs() < 1e-12,
+                        "{file}, {lanes:?}: {entry:?} {got} J a cycle, want {want}"
+                    );
+                }
+            };
+            check(Entry::CoprocLeakage, c.leakage_power_w / f);
             if let Some(p) = m.mask_generator.pcmos() {
                 // No delay block on these files: the lanes run at `clock_hz`.
-                let noise = p.noise_source_power_w / f;
-                let got = per_cycle(&m, Lanes::One, Entry::NoiseSource);
-                assert!(
-                    close(got, noise / l),
-                    "{file}: noise {got} J a cycle, want {}",
-                    noise / l
-                );
-                let got = per_cycle(&m, Lanes::File, Entry::NoiseSource);
-                assert!(close(got, noise), "{file}: noise {got} J a cycle, want {noise}");
+                check(Entry::NoiseSource, p.noise_source_power_w / f);
             }
         }
     }
