@@ -754,17 +754,13 @@ fn add_bias_activate(y: &mut [f64], bias: &[f64], act: Activation) {
     }
 }
 
-/// `g ← g · act'(y)`, the slope written in terms of the output `y`, one loop per activation.
+/// `g ← g · act'(y)` ([`Activation::slope_from_output`]), with the activation a constant in
+/// each arm so that the choice is made once per layer and not per element.
 fn scale_by_slope(g: &mut [f64], y: &[f64], act: Activation) {
     let pairs = g.iter_mut().zip(y);
     match act {
-        // As slope_from_output: the slope is 0 unless y > 0 (NaN included), 1 otherwise.
-        Activation::Relu => pairs.for_each(|(g, &y)| {
-            if !(y > 0.0) {
-                *g *= 0.0;
-            }
-        }),
-        Activation::Tanh => pairs.for_each(|(g, &y)| *g *= 1.0 - y * y),
+        Activation::Relu => pairs.for_each(|(g, &y)| *g *= Activation::Relu.slope_from_output(y)),
+        Activation::Tanh => pairs.for_each(|(g, &y)| *g *= Activation::Tanh.slope_from_output(y)),
         Activation::Linear => {}
     }
 }
