@@ -34,6 +34,10 @@ pub struct Tools {
     pub processes: usize,
 }
 
+/// Supplies a characterisation needs for the delay and energy fits, and so for a hardware file
+/// (2 to fit, 2 to test).
+pub const MIN_FIT_SUPPLIES: usize = 4;
+
 /// The evidence file of one corner.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,12 +67,12 @@ impl Characterization {
         let measured = plan.run(&ng, &library, work, processes)?;
         let temperature_k = plan.temperature_c + 273.15;
         let n = measured.points.len();
-        let delay_fit = if n >= 4 {
+        let delay_fit = if n >= MIN_FIT_SUPPLIES {
             Some(fit_delay(&measured.points, temperature_k)?)
         } else {
             None
         };
-        let energy_fit = if n >= 4 {
+        let energy_fit = if n >= MIN_FIT_SUPPLIES {
             Some(fit_energy(&measured.points)?)
         } else {
             None
@@ -136,7 +140,7 @@ impl Characterization {
         let clock_hz = 1.0 / self.plan.timing.hold_s;
         let (Some(d), Some(efit), Some(law)) = (&self.delay_fit, &self.energy_fit, &self.law) else {
             return Err(Error::bad_input(format!(
-                "--hw-out: a hardware file needs the fits of at least 4 supplies; the characterisation has {}",
+                "--hw-out: a hardware file needs the fits of at least {MIN_FIT_SUPPLIES} supplies; the characterisation has {}",
                 self.measured.points.len()
             )));
         };

@@ -84,8 +84,26 @@ pub fn run(a: &Args) -> Result<()> {
         return Err(Error::out_of_range("--processes", a.processes, "[1, 16]"));
     }
     crate::hw::check_keep_p("--target-p", a.target_p)?;
+    // Everything a hardware file needs that can be known before simulating is checked here,
+    // so that minutes of ngspice are not spent on a run whose file would be refused.
     let template = match &a.hw_out {
-        Some(_) => Some(HwModel::load(&a.template)?),
+        Some(_) => {
+            if a.supplies.len() < crate::circuit::record::MIN_FIT_SUPPLIES {
+                return Err(Error::bad_input(format!(
+                    "--supplies: {} given; a hardware file (--hw-out) needs the fits of at least {} supplies",
+                    a.supplies.len(),
+                    crate::circuit::record::MIN_FIT_SUPPLIES
+                )));
+            }
+            let t = HwModel::load(&a.template)?;
+            if t.mask_generator.pcmos().is_none() {
+                return Err(Error::bad_input(format!(
+                    "--template: {}: not a PCMOS architecture",
+                    a.template.display()
+                )));
+            }
+            Some(t)
+        }
         None => None,
     };
     let mut plan = Plan::standard(corner, a.seed);
@@ -115,21 +133,29 @@ pub fn run(a: &Args) -> Result<()> {
         Corner::Tt => "pcmos-sky130".to_string(),
         c => format!("pcmos-sky130-{}", c.lib_section()),
     });
-    let hw = match (&a.hw_out, &template) {
-        (Some(p), Some(t)) => Some((
-            p.clone(),
-            c.hw_model(t, &a.template.display().to_string(), &name, a.target_p)?,
-        )),
-        _ => None,
-    };
     let evidence = a
         .evidence
         .clone()
         .unwrap_or_else(|| default_evidence_path(corner));
-    write_outputs(&c, &evidence, hw.as_ref().map(|(p, m)| (p.as_path(), m)))?;
+    // The evidence is written before the hardware file is made: a target p the circuit cannot
+    // reach is known only now, and the measurements must not be lost with it.
+    write_outputs(&c, &evidence, None)?;
     print!("{}", render(&c));
     println!("written: {}", evidence.display());
-    if let Some((p, _)) = &hw {
+    if let (Some(p), Some(t)) = (&a.hw_out, &template) {
+        let m = c
+            .hw_model(t, &a.template.display().to_string(), &name, a.target_p)
+            .map_err(|mut e| {
+                e.message = format!(
+                    "{}\n(the characterisation is kept in {ev}: make the hardware file from it with \
+                     `psoc hw characterize --from-evidence {ev} --hw-out {out} --target-p P`)",
+                    e.message,
+                    ev = evidence.display(),
+                    out = p.display()
+                );
+                e
+            })?;
+        write_outputs(&c, &evidence, Some((p.as_path(), &m)))?;
         println!("written: {}", p.display());
     }
     write_figure(a, &c)

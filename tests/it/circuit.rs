@@ -35,10 +35,11 @@ fn tools_present(test: &str) -> bool {
     false
 }
 
-fn recorded() -> Characterization {
-    // The ss corner: the committed evidence (docs/PERFORMANCE.md, "Circuit characterisation").
+/// The committed evidence of the ss corner (docs/PERFORMANCE.md, "Circuit characterisation").
+const RECORDED: &str = "docs/validation/circuit/sky130-ss.json";
 
-    Characterization::load(&Path::new(ROOT).join("docs/validation/circuit/sky130-ss.json")).unwrap()
+fn recorded() -> Characterization {
+    Characterization::load(&Path::new(ROOT).join(RECORDED)).unwrap()
 }
 
 /// The first `n` bits of a recorded case.
@@ -112,14 +113,12 @@ fn bad_input_is_refused_with_exit_2_and_no_hardware_file() {
     let ev = dir.join("ev.json");
     let run = |extra: &[&str], env: Option<(&str, &str)>| {
         let mut c = psoc_cmd();
-        c.current_dir(ROOT).args([
-            "hw",
-            "characterize",
-            "--samples",
-            "5",
-            "--supplies",
-            "0.6,0.8,1.0,1.8",
-        ]);
+        c.current_dir(ROOT).args(["hw", "characterize", "--samples", "5"]);
+        // A repeated --supplies adds to the list, so the default is given only when the case
+        // brings none of its own.
+        if !extra.contains(&"--supplies") {
+            c.args(["--supplies", "0.6,0.8,1.0,1.8"]);
+        }
         c.args([
             "--hw-out",
             hw.to_str().unwrap(),
@@ -172,5 +171,43 @@ fn bad_input_is_refused_with_exit_2_and_no_hardware_file() {
     let (code, err) = run(&[], Some(("PSOC_NGSPICE", "/nonexistent/ngspice")));
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("/nonexistent/ngspice"), "{err}");
+    // What a hardware file needs is refused before any simulation: too few supplies for the
+    // fits, a template without PCMOS switches (with ngspice missing, so a simulation would fail
+    // with another message).
+    let no_ng = Some(("PSOC_NGSPICE", "/nonexistent/ngspice"));
+    let (code, err) = run(&["--supplies", "0.6,0.8,1.8"], no_ng);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--supplies") && err.contains("3 given") && err.contains("at least 4"),
+        "{err}"
+    );
+    let (code, err) = run(&["--template", "hw-models/cmos-lfsr.json"], no_ng);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--template") && err.contains("cmos-lfsr.json") && err.contains("not a PCMOS"),
+        "{err}"
+    );
+    // A target p beyond the circuit's reach, from the recorded characterisation: the range is
+    // named and no hardware file is written.
+    let o = psoc_cmd()
+        .current_dir(ROOT)
+        .args([
+            "hw",
+            "characterize",
+            "--from-evidence",
+            RECORDED,
+            "--target-p",
+            "0.99999",
+        ])
+        .args(["--hw-out", hw.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--target-p") && err.contains("0.99999") && err.contains("valid:"),
+        "{err}"
+    );
+    assert!(!hw.exists(), "a hardware file was written for an unreachable p");
     let _ = std::fs::remove_dir_all(&dir);
 }
