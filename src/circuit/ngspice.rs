@@ -8,7 +8,7 @@
 //! address space would need two copies of it), a crash or a hang of the simulator cannot take
 //! psoc with it, the netlist and log that a failure names are files a user can rerun by hand
 //! with the same command, and no C bindings or unsafe code enter the crate. The price — loading
-//! the SKY130 library once per process, about 5 s here — is paid once per bench, and a bench
+//! the SKY130 library once per process, 10–14 s of CPU here — is paid once per bench, and a bench
 //! holds every measurement of its supplies.
 
 use super::netlist::{BenchFiles, NETLIST_FILE};
@@ -122,6 +122,16 @@ impl Ngspice {
             })
             .take(3)
             .collect();
+        // ngspice gives up a transient it cannot converge ("Timestep too small", "tran
+        // simulation(s) aborted") with exit 0 and no error line, and still writes the data it
+        // has: the samples past that instant would be read as zeros. Such a bench is a failure.
+        if let Some(abort) = transient_abort(&log) {
+            return Err(Error::bad_input(format!(
+                "ngspice aborted the transient of {} ({abort}); its data stop there. Its log is {}",
+                netlist.display(),
+                dir.join("ngspice.log").display()
+            )));
+        }
         if !out.status.success() || !errors.is_empty() {
             return Err(Error::bad_input(format!(
                 "ngspice rejected {} (exit {}): {}; its log is {}",
@@ -141,6 +151,20 @@ impl Ngspice {
             wall_s,
         })
     }
+}
+
+/// The line in which ngspice reports that it gave up a transient analysis, if it did.
+pub fn transient_abort(log: &str) -> Option<String> {
+    let lower = |l: &str| l.to_ascii_lowercase();
+    let gave_up = log
+        .lines()
+        .any(|l| lower(l).contains("simulation(s) aborted") || lower(l).contains("timestep too small"));
+    gave_up.then(|| {
+        log.lines()
+            .find(|l| lower(l).contains("timestep too small"))
+            .or_else(|| log.lines().find(|l| lower(l).contains("aborted")))
+            .map_or_else(String::new, |l| l.trim().to_string())
+    })
 }
 
 /// The `name = value …` lines of `.measure` results (names lower-case, values the first
@@ -214,6 +238,28 @@ impl Table {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_aborted_transient_is_found_in_the_log() {
+        // The lines ngspice-39 printed when a noise bench's transient gave up here.
+        let log = "Warning: singular matrix:  check node m.xn1.xmp.msky130_fd_pr__pfet_01v8#drain\n\
+                   doAnalyses: TRAN:  Timestep too small; time = 2.03032e-05, timestep = 2.5e-20: cause unrecorded.\n\
+                   tran simulation(s) aborted\n";
+        let a = transient_abort(log).unwrap();
+        assert!(
+            a.contains("Timestep too small") && a.contains("2.03032e-05"),
+            "{a}"
+        );
+        assert_eq!(
+            transient_abort("No. of Data Rows : 1194\nngspice-39 done\n"),
+            None
+        );
+        assert!(
+            transient_abort("tran simulation(s) aborted\n")
+                .unwrap()
+                .contains("aborted")
+        );
+    }
 
     #[test]
     fn measures_and_tables_are_read_from_ngspice_text() {
