@@ -24,12 +24,12 @@ Usage: python3 scripts/setup-mujoco.py   (from anywhere; paths are relative to t
 
 import hashlib
 import os
-import subprocess
 import sys
 import tempfile
 import zipfile
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import pinned
+from pinned import REPO, SetupError, is_verified
 CHECKSUMS = os.path.join(REPO, "mujoco.sha256")
 THIRD_PARTY = os.path.join(REPO, "third_party")
 WHEEL_DIR = os.path.join(THIRD_PARTY, "wheels")
@@ -68,43 +68,10 @@ LINK_NAME = "libmujoco.so"
 LINK_TARGET = "libmujoco.so.3.17.0"
 
 
-class SetupError(Exception):
-    pass
-
-
 def read_checksums():
     """The recorded SHA-256 of every file, keyed by repo-relative path."""
-    try:
-        with open(CHECKSUMS, encoding="utf-8") as f:
-            lines = f.read().splitlines()
-    except OSError as e:
-        raise SetupError(f"{CHECKSUMS}: cannot read the recorded checksums: {e}")
-    sums = {}
-    for n, line in enumerate(lines, 1):
-        if not line.strip() or line.startswith("#"):
-            continue
-        parts = line.split()
-        if len(parts) != 2 or len(parts[0]) != 64:
-            raise SetupError(f"{CHECKSUMS}:{n}: expected `SHA256  PATH`, found {line!r}")
-        sums[parts[1]] = parts[0].lower()
     needed = list(EXTRACT) + [f"third_party/wheels/{w}" for w in PIP_SELECT]
-    missing = [p for p in needed if p not in sums]
-    if missing:
-        raise SetupError(f"{CHECKSUMS}: no checksum recorded for {', '.join(missing)}")
-    return sums
-
-
-def sha256_of(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def is_verified(rel, sums):
-    path = os.path.join(REPO, rel)
-    return os.path.isfile(path) and sha256_of(path) == sums[rel]
+    return pinned.read_checksums(CHECKSUMS, needed)
 
 
 def link_ok():
@@ -134,32 +101,8 @@ def fetch_wheel(wheel, sums):
     rel = f"third_party/wheels/{wheel}"
     if is_verified(rel, sums):
         return
-    dest = os.path.join(WHEEL_DIR, wheel)
-    os.makedirs(WHEEL_DIR, exist_ok=True)
-    # Download into a fresh temporary folder beside the final one, then rename: a wheel that is
-    # present under its final name has always been checked.
-    with tempfile.TemporaryDirectory(dir=WHEEL_DIR, prefix=".download-") as tmp:
-        cmd = [sys.executable, "-m", "pip", "download", "--no-deps", "--disable-pip-version-check",
-               "--dest", tmp] + PIP_SELECT[wheel]
-        print(f"setup-mujoco: downloading {wheel} with pip", file=sys.stderr)
-        res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        if res.returncode != 0:
-            raise SetupError(
-                f"`{' '.join(cmd)}` failed (exit {res.returncode}); is PyPI reachable and pip "
-                f"installed for {sys.executable}?\n{res.stdout.strip()}"
-            )
-        got = os.path.join(tmp, wheel)
-        if not os.path.isfile(got):
-            raise SetupError(
-                f"pip did not produce {wheel}; it wrote: {', '.join(sorted(os.listdir(tmp))) or 'nothing'}"
-            )
-        digest = sha256_of(got)
-        if digest != sums[rel]:
-            raise SetupError(
-                f"{wheel}: SHA-256 is {digest}, but {os.path.basename(CHECKSUMS)} records {sums[rel]}; "
-                "refusing to use it"
-            )
-        os.replace(got, dest)
+    pinned.fetch_wheel("setup-mujoco", wheel, WHEEL_DIR, PIP_SELECT[wheel], sums[rel],
+                       os.path.basename(CHECKSUMS))
 
 
 def extract(rel, sums):

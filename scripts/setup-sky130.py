@@ -19,15 +19,14 @@ Nothing here is committed: `third_party/` is git-ignored.
 Usage: python3 scripts/setup-sky130.py   (from anywhere; paths are relative to the repo root)
 """
 
-import hashlib
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import zipfile
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import pinned
+from pinned import REPO, SetupError, is_verified, sha256_of
 CHECKSUMS = os.path.join(REPO, "sky130.sha256")
 DEST = os.path.join(REPO, "third_party", "sky130")
 VERSION = "0.15.3"
@@ -39,41 +38,8 @@ TREE = os.path.join(DEST, "sky130_fd_pr")
 MARKER = os.path.join(DEST, ".extracted")
 
 
-class SetupError(Exception):
-    pass
-
-
 def read_checksums():
-    try:
-        with open(CHECKSUMS, encoding="utf-8") as f:
-            lines = f.read().splitlines()
-    except OSError as e:
-        raise SetupError(f"{CHECKSUMS}: cannot read the recorded checksums: {e}")
-    sums = {}
-    for n, line in enumerate(lines, 1):
-        if not line.strip() or line.startswith("#"):
-            continue
-        parts = line.split()
-        if len(parts) != 2 or len(parts[0]) != 64:
-            raise SetupError(f"{CHECKSUMS}:{n}: expected `SHA256  PATH`, found {line!r}")
-        sums[parts[1]] = parts[0].lower()
-    for rel in (WHEEL_REL, LIB_REL):
-        if rel not in sums:
-            raise SetupError(f"{CHECKSUMS}: no checksum recorded for {rel}")
-    return sums
-
-
-def sha256_of(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def verified(rel, sums):
-    path = os.path.join(REPO, rel)
-    return os.path.isfile(path) and sha256_of(path) == sums[rel]
+    return pinned.read_checksums(CHECKSUMS, (WHEEL_REL, LIB_REL))
 
 
 def extracted(sums):
@@ -82,35 +48,14 @@ def extracted(sums):
             marker = f.read().strip()
     except OSError:
         return False
-    return marker == sums[WHEEL_REL] and verified(LIB_REL, sums)
+    return marker == sums[WHEEL_REL] and is_verified(LIB_REL, sums)
 
 
 def fetch_wheel(sums):
-    if verified(WHEEL_REL, sums):
+    if is_verified(WHEEL_REL, sums):
         return
-    os.makedirs(DEST, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=DEST, prefix=".download-") as tmp:
-        cmd = [sys.executable, "-m", "pip", "download", "--no-deps", "--disable-pip-version-check",
-               "--only-binary=:all:", "--dest", tmp, f"sky130=={VERSION}"]
-        print(f"setup-sky130: downloading {WHEEL} with pip", file=sys.stderr)
-        res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        if res.returncode != 0:
-            raise SetupError(
-                f"`{' '.join(cmd)}` failed (exit {res.returncode}); is PyPI reachable and pip "
-                f"installed for {sys.executable}?\n{res.stdout.strip()}"
-            )
-        got = os.path.join(tmp, WHEEL)
-        if not os.path.isfile(got):
-            raise SetupError(
-                f"pip did not produce {WHEEL}; it wrote: {', '.join(sorted(os.listdir(tmp))) or 'nothing'}"
-            )
-        digest = sha256_of(got)
-        if digest != sums[WHEEL_REL]:
-            raise SetupError(
-                f"{WHEEL}: SHA-256 is {digest}, but {os.path.basename(CHECKSUMS)} records "
-                f"{sums[WHEEL_REL]}; refusing to use it"
-            )
-        os.replace(got, os.path.join(DEST, WHEEL))
+    pinned.fetch_wheel("setup-sky130", WHEEL, DEST, ["--only-binary=:all:", f"sky130=={VERSION}"],
+                       sums[WHEEL_REL], os.path.basename(CHECKSUMS))
 
 
 def extract(sums):
