@@ -34,7 +34,7 @@ const RUNS: [f64; 20] = [
 ];
 
 fn bootstrap(c: &mut Criterion) {
-    use psoc::sweep::stats::{bootstrap_iqm_interval, bootstrap_poi_interval};
+    use psoc::stats::{bootstrap_iqm_interval, bootstrap_poi_interval};
     let mut group = c.benchmark_group("sweep");
     group.sample_size(10);
     group.bench_function("bootstrap_iqm_20_runs_10000_reps", |b| {

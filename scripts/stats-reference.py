@@ -158,7 +158,10 @@ def bootstrap_block():
 
 
 def nct_block():
-    print("// nct CDF: scipy stats.nct.cdf(t, df, ncp); rows (df, ncp, t, cdf)")
+    # The file tests/data/stats/nct_scipy.csv (read by src/stats/power.rs's test).
+    print("# scipy stats.nct.cdf(t, df, ncp), from scripts/stats-reference.py (its nct block); "
+          "the note says where scipy's cdf is nan")
+    print("df,ncp,t,cdf,note")
     for df in NCT_DF:
         for ncp in NCT_NCP:
             for t in NCT_T:
@@ -168,8 +171,8 @@ def nct_block():
                     # Boost's nct CDF gives nan for some values far below 1e-20; the reflection
                     # F(t; df, ncp) = sf(-t; df, -ncp) gives them (as 0).
                     v = stats.nct.sf(-t, df, -ncp)
-                    note = "  // scipy cdf: nan; sf(-t, df, -ncp)"
-                print(f"({df}.0, {rust_f64(ncp)}, {rust_f64(t)}, {rust_f64(v)}),{note}")
+                    note = "scipy cdf: nan; sf(-t, df, -ncp)"
+                print(f"{df}.0,{rust_f64(ncp)},{rust_f64(t)},{rust_f64(v)},{note}")
 
 
 def power_block():

@@ -21,6 +21,7 @@ pub mod quality;
 pub mod report;
 pub mod rl;
 pub mod rng;
+pub mod stats;
 pub mod sweep;
 pub mod train;
 pub mod validate;

@@ -471,7 +471,7 @@ fn read_noise(
             agree_vm += u64::from(vm_bit == bit);
         }
         let n = noise.values_v.len() as u64;
-        let (lo, hi) = crate::quality::stats::clopper_pearson(n, n - errors, 1.0 - CONFIDENCE);
+        let (lo, hi) = crate::stats::tails::clopper_pearson(n, n - errors, 1.0 - CONFIDENCE);
         let rms = (noise.values_v.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
         results.push(InputResult {
             input_bit: b,

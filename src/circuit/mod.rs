@@ -10,7 +10,7 @@
 //!
 //! Offers the rooms above the [`record::Characterization`] (run, read, written) and the
 //! hardware file it makes. Uses `hw` (the file format and its switch law), `physics`, `rng`
-//! (the noise), `quality::stats` (the exact binomial interval) and the leaves.
+//! (the noise), `stats::tails` (the exact binomial interval) and the leaves.
 
 pub mod characterize;
 pub mod fit;

@@ -16,11 +16,12 @@
 //! tests run), WEAK when the smallest is below the weak threshold, else PASS.
 
 use super::bits::Bits;
-use super::verdict::holm;
 use super::verdict::{TestResult, Verdict};
-use super::{lanes, linear, nist, sequence, spectral, stats};
+use super::{lanes, linear, nist, sequence, spectral};
 use crate::error::{Error, Result};
 use crate::mask::trace::{TraceReader, read_trace};
+use crate::stats::holm;
+use crate::stats::tails as stats;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -2,8 +2,8 @@
 //! correlation (common-mode noise couples lanes) and per-lane bias (process variation gives
 //! each lane its own p_i).
 
-use super::stats::chi2_sf;
 use super::verdict::TestResult;
+use crate::stats::tails::chi2_sf;
 use serde_json::json;
 
 /// Above this many lanes the cross-lane test uses neighbouring pairs (i, i+1) only, to keep

@@ -9,8 +9,8 @@
 
 use super::bits::Bits;
 use super::null::{self, NullKind};
-use super::stats::{chi2_gof, chi2_gof_pooled};
 use super::verdict::TestResult;
+use crate::stats::tails::{chi2_gof, chi2_gof_pooled};
 use serde_json::json;
 
 /// Rows and columns of a rank-test matrix (NIST: M = Q = 32).
@@ -130,7 +130,8 @@ pub fn rank_test(name: &'static str, counts: [u64; 3], p: f64, alpha: f64) -> Te
         );
     }
     match chi2_gof(&counts, &probs) {
-        Some(g) if g.cells == 3 => g.result(
+        Some(g) if g.cells == 3 => TestResult::of_gof(
+            &g,
             name,
             alpha,
             format!(
@@ -267,7 +268,8 @@ pub fn lc_test(name: &'static str, counts: [u64; 7], p: f64, alpha: f64) -> Test
     }
     let probs = lc_null(p);
     match chi2_gof_pooled(&counts, &probs, LC_MIN_EXPECTED) {
-        Some(g) => g.result(
+        Some(g) => TestResult::of_gof(
+            &g,
             name,
             alpha,
             format!(

@@ -9,11 +9,13 @@
 //! * [`nist`]: the NIST SP 800-22 tests that assume p = ½;
 //! * [`null`]: simulated null laws at p ≠ ½, seeded and cached;
 //! * [`calibration`]: false-failure rates over many seeds, and detection power;
-//! * [`stats`]: the distributions behind the p-values; [`verdict`]: one test's outcome;
-//!   [`bits`]: the bit-counting kernels the tests share.
+//! * [`verdict`]: one test's outcome; [`bits`]: the bit-counting kernels the tests share.
+//!
+//! The distributions behind the p-values (χ² and binomial tails) and Holm's step-down are
+//! [`crate::stats`]'s.
 //!
 //! Offers the CLI and the Python binding [`analyze`], [`analyze_trace`] and their report.
-//! Depends on `rng` (the Bernoulli words behind the simulated nulls), `mask` (a source's bits,
+//! Depends on `stats`, `rng` (the Bernoulli words behind the simulated nulls), `mask` (a source's bits,
 //! a trace's) and the error type: the battery judges bits, wherever they came from.
 
 pub mod battery;
@@ -25,7 +27,6 @@ pub mod nist;
 pub mod null;
 pub mod sequence;
 pub mod spectral;
-pub mod stats;
 pub mod verdict;
 
 pub use battery::{

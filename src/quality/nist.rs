@@ -10,9 +10,9 @@
 //! of the 4-decimal table, and ψ² is computed in exact integer arithmetic.
 
 use super::bits::Bits;
-use super::stats::chi2_sf;
 use super::verdict::TestResult;
 use crate::physics::erfc;
+use crate::stats::tails::chi2_sf;
 
 fn ones_in(s: Bits<'_>) -> u64 {
     super::bits::popcount(&s.words[..s.len.div_ceil(64) as usize])

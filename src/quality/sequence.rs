@@ -8,8 +8,8 @@
 //! interleaved stream. Every count is gathered word-parallel (popcounts and shifts).
 
 use super::bits::Bits;
-use super::stats::{binom_two_sided, chi2_gof, chi2_gof_pooled, chi2_sf, clopper_pearson};
 use super::verdict::TestResult;
+use crate::stats::tails::{binom_two_sided, chi2_gof, chi2_gof_pooled, chi2_sf, clopper_pearson};
 use serde_json::json;
 
 /// Largest autocorrelation lag tested.
@@ -239,7 +239,8 @@ pub(crate) fn blocked_chi2(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
     }
     let probs = binom_pmf_row(BLOCK_BITS, p);
     match chi2_gof_pooled(&c.block_hist, &probs, BLOCKED_MIN_EXPECTED) {
-        Some(g) => g.result(
+        Some(g) => TestResult::of_gof(
+            &g,
             name,
             alpha,
             format!(
@@ -265,7 +266,8 @@ pub fn pairs(c: &SeqCounts, p: f64, alpha: f64) -> TestResult {
     let q = 1.0 - p;
     let probs = [q * q, p * q, q * p, p * p];
     match chi2_gof(&c.pairs, &probs) {
-        Some(g) => g.result(
+        Some(g) => TestResult::of_gof(
+            &g,
             name,
             alpha,
             format!(
@@ -300,7 +302,8 @@ pub(crate) fn run_lengths(c: &SeqCounts, p: f64, value: bool, alpha: f64) -> Tes
         .sum::<f64>()
         / runs.max(1) as f64;
     match chi2_gof(&hist[1..], &probs) {
-        Some(g) => g.result(
+        Some(g) => TestResult::of_gof(
+            &g,
             name,
             alpha,
             format!(

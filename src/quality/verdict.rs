@@ -1,26 +1,7 @@
-//! The outcome of one statistical test: its statistic, p-value and verdict at α, and Holm's
-//! step-down adjustment that makes the battery's verdict family-wise.
+//! The outcome of one statistical test: its statistic, p-value and verdict at α (the battery's
+//! family-wise verdict takes Holm's step-down from [`crate::stats::multiplicity`]).
 
-/// Holm's adjusted p-values of `p` (same order): sorted ascending, the i-th smallest (from 0)
-/// becomes max over j ≤ i of min(1, (m − j)·p₍ⱼ₎). Rejecting where the adjusted value is below
-/// α controls the family-wise error at α under any dependence between the tests.
-///
-/// The NaN rule: a NaN p-value is no hypothesis. It is left out of the family (m counts only
-/// the others) and its adjusted value is NaN. A caller for which a failed computation must
-/// count as a rejection (the battery) maps NaN to 0 before it calls.
-pub fn holm(p: &[f64]) -> Vec<f64> {
-    let mut order: Vec<usize> = (0..p.len()).filter(|&i| !p[i].is_nan()).collect();
-    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
-    let m = order.len();
-    let mut out = vec![f64::NAN; p.len()];
-    let mut run = 0.0f64;
-    for (rank, &i) in order.iter().enumerate() {
-        run = run.max(((m - rank) as f64 * p[i]).min(1.0));
-        out[i] = run;
-    }
-    out
-}
-
+use crate::stats::tails::Gof;
 use serde::Serialize;
 
 /// Outcome of one test.
@@ -116,34 +97,20 @@ impl TestResult {
         };
     }
 
+    /// The test result of the χ² fit `g`: test `name`, statistic `chi2` with its dof, verdict
+    /// at `alpha`, a line for humans and details for machines.
+    pub(crate) fn of_gof(
+        g: &Gof,
+        name: &'static str,
+        alpha: f64,
+        note: String,
+        detail: serde_json::Value,
+    ) -> Self {
+        TestResult::ran(name, "chi2", g.chi2, Some(g.dof), g.p_value, alpha, note, detail)
+    }
+
     /// True unless the test ran and failed.
     pub fn passed(&self) -> bool {
         self.verdict != Verdict::Fail
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn holm_matches_a_hand_computation() {
-        // m = 4: sorted 0.01, 0.02, 0.03, 0.5 → 0.04, max(0.04, 0.06), max(.., 0.06), 0.5.
-        let a = holm(&[0.03, 0.5, 0.01, 0.02]);
-        let want = [0.06, 0.5, 0.04, 0.06];
-        for (x, y) in a.iter().zip(want) {
-            assert!((x - y).abs() < 1e-12, "{a:?}");
-        }
-        assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
-    }
-
-    #[test]
-    fn holm_leaves_nan_out_of_the_family() {
-        // With the NaN counted, m would be 3 and 0.02 would become 0.06; left out, m = 2.
-        let a = holm(&[f64::NAN, 0.02, 0.5]);
-        assert!(a[0].is_nan());
-        assert!((a[1] - 0.04).abs() < 1e-15 && (a[2] - 0.5).abs() < 1e-15, "{a:?}");
-        assert!(holm(&[f64::NAN]).iter().all(|v| v.is_nan()));
-        assert!(holm(&[]).is_empty());
     }
 }

@@ -4,7 +4,7 @@
 //! Look k sets n_k = n0 + k·step seeds per arm; a setting takes ⌈f·n_k⌉ seeds (f its
 //! allocation factor) while any comparison it takes part in is open. When every wanted run of
 //! look k is done the look is taken: each open comparison's scores are tested — paired by seed
-//! where the design pairs ([`super::overlap`]), Welch's numbers beside — and each family is
+//! where the design pairs ([`crate::stats::overlap`]), Welch's numbers beside — and each family is
 //! decided by [`ComparisonFamily`]: one level per comparison, Lan–DeMets boundaries at the
 //! information fraction n_k/n_max, Holm's recycling to the comparisons still open.
 //!
@@ -14,12 +14,12 @@
 use super::design::{Comparison, Design, Pairing, Resolved, Test};
 use super::grid::json_eq;
 use super::looks::run_score;
-use super::overlap::{self, Difference};
 use super::plan::{Plan, setting_label};
-use super::sequential::{ComparisonFamily, Kind, Spending};
-use super::stats::mean_sd;
 use crate::error::{Error, Result};
 use crate::report::write_json;
+use crate::stats::mean_sd;
+use crate::stats::overlap::{self, Difference};
+use crate::stats::sequential::{ComparisonFamily, Kind, Spending};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -349,16 +349,32 @@ pub fn wanted(plan: &Plan, r: &Record) -> Result<(Option<usize>, Vec<bool>)> {
     Ok((next, want))
 }
 
-/// The (seed, score) of setting `s`'s first n runs (None if one is not done).
-fn scores(plan: &Plan, lay: &Layout, s: usize, n: usize, d: &Design) -> Result<Option<Vec<(u64, f64)>>> {
-    let mut v = Vec::with_capacity(n);
-    for &idx in lay.runs[s].iter().take(n) {
+/// The (seed, score) of each of setting `s`'s runs in the layout's order, read as the
+/// iterator is walked: None for a run that is not done.
+pub fn seed_scores<'a>(
+    plan: &'a Plan,
+    lay: &'a Layout,
+    s: usize,
+    d: &'a Design,
+) -> impl Iterator<Item = Result<Option<(u64, f64)>>> + 'a {
+    lay.runs[s].iter().map(move |&idx| {
         let run = &plan.runs[idx];
         let dir = plan.run_dir(run);
         if super::state::state(&dir) != super::state::State::Done {
             return Ok(None);
         }
-        v.push((run.config.seed, run_score(&dir, &d.column, d.metric)?));
+        Ok(Some((run.config.seed, run_score(&dir, &d.column, d.metric)?)))
+    })
+}
+
+/// The (seed, score) of setting `s`'s first n runs (None if one is not done).
+fn scores(plan: &Plan, lay: &Layout, s: usize, n: usize, d: &Design) -> Result<Option<Vec<(u64, f64)>>> {
+    let mut v = Vec::with_capacity(n);
+    for x in seed_scores(plan, lay, s, d).take(n) {
+        match x? {
+            Some(p) => v.push(p),
+            None => return Ok(None),
+        }
     }
     if v.len() < n {
         return Err(Error::bad_input(format!(

@@ -18,7 +18,7 @@
 //! Seeds: every setting runs seeds `first`, `first` + 1, …; a control of k distinct arms runs
 //! ⌈√k·n⌉ where its arms run n (`allocation: "sqrt-k"`), so at every look an arm's seeds are
 //! the first of its control's and the comparison is paired on them (`pairing: "seed"`), the
-//! control's other seeds entering as independent scores ([`super::overlap`]).
+//! control's other seeds entering as independent scores ([`crate::stats::overlap`]).
 
 use super::metric::Metric;
 use super::seeds::{Seeds, json_eq};

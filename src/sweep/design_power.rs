@@ -16,12 +16,13 @@ use super::design::{Design, Test};
 use super::looks::run_score;
 use super::plan::Plan;
 use super::report::fixed;
-use super::sequential::{ComparisonFamily, Spending, nominal_levels};
 use super::state::{State, state};
-use super::stats::{mean_sd, t_quantile};
 use crate::error::{Error, Result};
-use crate::physics::{phi, phi_inv};
+use crate::physics::phi;
 use crate::report::{csv_line, csv_num};
+use crate::stats::multiplicity::dunnett_critical;
+use crate::stats::sequential::{ComparisonFamily, Spending, nominal_levels};
+use crate::stats::{mean_sd, t_quantile};
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -168,39 +169,6 @@ fn seconds_per_run(pilots: &[Plan]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Dunnett's many-to-one critical value for k equicorrelated (ρ) normal statistics at level α:
-/// two-sided, P(max |Zᵢ| ≤ c) = ∫ φ(u)·[Φ((c + √ρ·u)/√(1−ρ)) − Φ((−c + √ρ·u)/√(1−ρ))]^k du
-/// = 1 − α; one-sided, the same without the second Φ.
-pub fn dunnett_critical(k: usize, rho: f64, alpha: f64, two_sided: bool) -> f64 {
-    let cover = |c: f64| -> f64 {
-        let (sr, sq) = (rho.sqrt(), (1.0 - rho).sqrt());
-        let (lo, hi, steps) = (-8.0, 8.0, 1600);
-        let h = (hi - lo) / steps as f64;
-        (0..=steps)
-            .map(|i| {
-                let u = lo + i as f64 * h;
-                let w = if i == 0 || i == steps {
-                    1.0
-                } else if i % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                let inner = phi((c + sr * u) / sq) - if two_sided { phi((-c + sr * u) / sq) } else { 0.0 };
-                w * (-0.5 * u * u).exp() / (2.0 * std::f64::consts::PI).sqrt() * inner.powi(k as i32)
-            })
-            .sum::<f64>()
-            * h
-            / 3.0
-    };
-    let (mut a, mut b) = (0.0, phi_inv(1.0 - alpha / (2.0 * k as f64)) + 0.5);
-    for _ in 0..80 {
-        let m = 0.5 * (a + b);
-        if cover(m) < 1.0 - alpha { a = m } else { b = m }
-    }
-    0.5 * (a + b)
-}
-
 /// Plan `plan`'s design on the `pilots`.
 pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
     let d = plan
@@ -236,7 +204,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
             let (mb, sb, _) = mean_sd(&vb);
             let pairs: Vec<(f64, f64)> = a.iter().filter_map(|(s, x)| b.get(s).map(|y| (*x, *y))).collect();
             let rho = if pairs.len() >= 3 {
-                super::overlap::correlation(&pairs)
+                crate::stats::overlap::correlation(&pairs)
             } else {
                 0.0
             };
@@ -458,25 +426,5 @@ impl DesignPower {
             ]);
         }
         s
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Dunnett's many-to-one critical values at ρ = 0.5, α = 0.05, infinite df (Dunnett 1955,
-    /// Tables 1a and 1b): two-sided k = 2 → 2.212, k = 4 → 2.442.
-    /// With ρ = 0 they are Šidák's: Φ⁻¹(1 − (1 − (1 − α)^{1/k})/2).
-    #[test]
-    fn dunnett_critical_values() {
-        let c = |k, r, two| dunnett_critical(k, r, 0.05, two);
-        assert!((c(2, 0.5, true) - 2.212).abs() < 2e-3, "{}", c(2, 0.5, true));
-        assert!((c(4, 0.5, true) - 2.442).abs() < 2e-3, "{}", c(4, 0.5, true));
-        // One-sided, Table 1a: k = 2 → 1.916, k = 4 → 2.160.
-        assert!((c(2, 0.5, false) - 1.916).abs() < 2e-3, "{}", c(2, 0.5, false));
-        assert!((c(4, 0.5, false) - 2.160).abs() < 2e-3, "{}", c(4, 0.5, false));
-        let sidak = phi_inv(1.0 - (1.0 - 0.95f64.powf(1.0 / 3.0)) / 2.0);
-        assert!((c(3, 1e-9, true) - sidak).abs() < 1e-4);
     }
 }

@@ -3,7 +3,7 @@
 //! look, n per arm, the paired Δ with its 95% interval and p-values, the unpaired numbers
 //! beside, the level it was tested at and the power at δ — and, for a family of hardware
 //! levels against ideal masks, the dose-response line and the random-effects pool
-//! ([`super::meta`]); over all such families, the pooled "any non-ideality" headline.
+//! ([`crate::stats::meta`]); over all such families, the pooled "any non-ideality" headline.
 //!
 //! A comparison decided at a look is reported with that look's numbers (recorded in
 //! `decisions.json`), never with seeds run after it. An open comparison shows interim numbers
@@ -11,15 +11,14 @@
 
 use super::decide::{self, Layout, Record, Verdict};
 use super::design::{Design, Test};
-use super::looks::run_score;
-use super::meta::{self, DoseFit, Pooled};
-use super::overlap::Difference;
 use super::plan::Plan;
 use super::report::{fixed, pval};
-use super::stats::{nct_cdf, nct_sf, t_quantile};
 use crate::error::Result;
 use crate::physics::{phi, phi_inv};
 use crate::report::{csv_line, csv_num};
+use crate::stats::meta::{self, DoseFit, Pooled};
+use crate::stats::overlap::Difference;
+use crate::stats::power::power_two_sided;
 use serde::Serialize;
 
 /// One comparison's row.
@@ -95,10 +94,6 @@ fn hypothesis_names(test: Test) -> Vec<String> {
 
 /// Power of the design's test at δ, at level `a`, given the standard error and df.
 fn power(test: Test, d: &Difference, delta: f64, a: f64) -> Vec<f64> {
-    let two_sided = |ncp: f64| {
-        let tc = t_quantile(1.0 - a / 2.0, d.df);
-        nct_sf(tc, d.df, ncp) + nct_cdf(-tc, d.df, ncp)
-    };
     if !(d.se.is_finite() && d.se > 0.0) {
         return vec![f64::NAN; kinds_len(test)];
     }
@@ -106,9 +101,9 @@ fn power(test: Test, d: &Difference, delta: f64, a: f64) -> Vec<f64> {
     match test {
         Test::Difference => {
             let z = phi_inv(1.0 - a);
-            vec![two_sided(ncp), (2.0 * phi(ncp - z) - 1.0).max(0.0)]
+            vec![power_two_sided(ncp, d.df, a), (2.0 * phi(ncp - z) - 1.0).max(0.0)]
         }
-        Test::Margin => vec![two_sided(ncp)],
+        Test::Margin => vec![power_two_sided(ncp, d.df, a)],
     }
 }
 
@@ -150,15 +145,9 @@ fn dose_of(plan: &Plan, lay: &Layout, s: usize) -> Option<(&'static str, f64)> {
 
 /// The interim numbers of an open comparison on every finished seed.
 fn interim(plan: &Plan, lay: &Layout, d: &Design, s: usize) -> Result<Vec<(u64, f64)>> {
-    let mut v = Vec::new();
-    for &idx in &lay.runs[s] {
-        let r = &plan.runs[idx];
-        let dir = plan.run_dir(r);
-        if super::state::state(&dir) == super::state::State::Done {
-            v.push((r.config.seed, run_score(&dir, &d.column, d.metric)?));
-        }
-    }
-    Ok(v)
+    decide::seed_scores(plan, lay, s, d)
+        .filter_map(Result::transpose)
+        .collect()
 }
 
 /// Report a design grid from its record and runs.

@@ -8,7 +8,7 @@
 //! wanted run of look k is done, the look is taken: each open comparison's primary metric is
 //! tested — Welch's two-sided test of d = 0 (better / worse) and TOST within ±δ
 //! (equivalent) — and the family of all these hypotheses is decided by Holm's procedure
-//! with group-sequential boundaries ([`super::sequential::Family`], Lan–DeMets spending at
+//! with group-sequential boundaries ([`crate::stats::sequential::Family`], Lan–DeMets spending at
 //! the information fraction n_k/n_max). A comparison with a rejected hypothesis stops; at
 //! the last look the open ones are *inconclusive*.
 //!
@@ -21,10 +21,10 @@ use super::grid::{Decision, json_eq};
 use super::metric::{Metric, evaluations};
 use super::plan::Plan;
 use super::plan::setting_label;
-use super::sequential::{Family, Kind, Spending};
-use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
 use crate::report::write_json;
+use crate::stats::sequential::{Family, Kind, Spending};
+use crate::stats::{self, mean_sd};
 use crate::train::progress;
 use serde::{Deserialize, Serialize};
 use std::path::Path;

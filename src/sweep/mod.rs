@@ -13,14 +13,10 @@
 //! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
 //! * [`design`]: a grid's design: families of comparisons, their tests, pairing, allocation;
 //! * [`decide`]: a design grid's looks, recorded in decisions.json, and its verdict words;
-//! * [`overlap`]: the difference of two arms paired on their shared seeds;
 //! * [`design_report`]: the report by family, with its dose-response and pooled summaries;
 //! * [`design_power`]: a design's seeds planned on a pilot, Holm against Dunnett;
-//! * [`meta`]: the dose-response line and the random-effects pool over a non-ideality's levels;
 //! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
 //! * [`pilot`]: candidate evaluation protocols and metrics replayed on finished grids;
-//! * [`stats`]: Student-t intervals, Welch's test, Holm's correction, detectable differences;
-//! * [`sequential`]: group-sequential seeds: α-spending boundaries, Holm across a family of them;
 //! * [`power`]: seeds per arm for a decision at δ, and the power of the seeds a grid has;
 //! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
 //! * [`pareto`]: the reward–energy front of a report's settings (issue 14, study 1);
@@ -30,7 +26,7 @@
 //!
 //! Offers the CLI `psoc sweep plan|run|status|slurm|report`, and the report code behind
 //! `psoc train --compare`. Depends on `train` for the runs themselves, on `epp` for the actor
-//! workload's Γ and on `quality` for the battery.
+//! workload's Γ, on `quality` for the battery and on `stats` for every number it infers.
 
 pub mod decide;
 pub mod design;
@@ -40,9 +36,7 @@ pub mod exec;
 pub mod grid;
 pub mod lock;
 pub mod looks;
-pub mod meta;
 pub mod metric;
-pub mod overlap;
 pub mod pareto;
 pub mod pilot;
 pub mod plan;
@@ -51,10 +45,8 @@ pub mod recorded;
 pub mod report;
 pub mod scores;
 pub mod seeds;
-pub mod sequential;
 pub mod slurm;
 pub mod state;
-pub mod stats;
 pub mod study;
 pub mod tolerance;
 pub mod verdicts;

@@ -11,11 +11,11 @@
 
 use super::recorded::Recorded;
 use super::report::{Report, Setting};
-use super::stats::Interval;
 use crate::epp::actor::{ActorWorkload, evaluate};
 use crate::error::{Error, Result};
 use crate::report::plot::{BarPanel, BarPoint, BarSeries, Corner, XScale, error_bars_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
+use crate::stats::Interval;
 use serde::Serialize;
 
 /// Forward passes of the actor workload behind each point's Γ (`epp actor`'s

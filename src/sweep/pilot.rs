@@ -22,9 +22,9 @@
 use super::metric::{Metric, evaluations};
 use super::plan::Plan;
 use super::report::{Setting, facets, plan_settings};
-use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
+use crate::stats::{self, mean_sd};
 use crate::train::{column as col, progress};
 use serde::Serialize;
 use std::path::Path;

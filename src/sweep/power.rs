@@ -5,14 +5,14 @@
 //! Holm's first step, what a decision grid of this shape has to plan for).
 //!
 //! The spread is the pooled standard deviation of the setting's and the control's scores
-//! (equal n, common σ: the assumption of the noncentral-t power of [`super::stats`]).
+//! (equal n, common σ: the assumption of the noncentral-t power of [`crate::stats::power`]).
 
 use super::looks::run_score;
 use super::metric::Metric;
 use super::report::Setting;
-use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
+use crate::stats::{self, mean_sd};
 use serde::Serialize;
 
 /// The most seeds per arm `sweep power` looks for.

@@ -15,10 +15,10 @@
 use super::grid::{json_eq, value_text};
 use super::plan::{Plan, setting_label};
 use super::state::{State, state};
-use super::stats::{self, Interval, Welch};
 use crate::error::{Error, Result};
 use crate::report::plot::{Band, bands_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
+use crate::stats::{self, Interval, Welch};
 use crate::train::{column, progress};
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -16,12 +16,12 @@
 
 use super::recorded::Recorded;
 use super::report::{Report, Setting};
-use super::stats::Interval;
 use crate::error::{Error, Result};
 use crate::mask::{Hardware, Ideal, MaskSource, StreamId};
 use crate::quality::{self, Verdict};
 use crate::report::plot::{BarPanel, BarPoint, BarSeries, Corner, XScale, error_bars_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
+use crate::stats::Interval;
 use serde::Serialize;
 
 /// Bits the battery draws per setting by default (2²⁰, the size of the committed
@@ -730,7 +730,7 @@ mod tests {
                 lane_keep_min: 0.8,
                 lane_keep_max: 0.8,
             },
-            final_return: super::super::stats::t_interval(&[1.0, 2.0], 0.05),
+            final_return: crate::stats::t_interval(&[1.0, 2.0], 0.05),
             diff_vs_control: None,
             diff_ci95: None,
             p_holm: None,

@@ -20,10 +20,10 @@ use super::looks::{self, Looks, Verdict};
 use super::metric::Metric;
 use super::plan::Plan;
 use super::report::{ALPHA, Setting, fixed, pval};
-use super::sequential::{Family, Kind, Spending};
-use super::stats::{self, mean_sd};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
+use crate::stats::sequential::{Family, Kind, Spending};
+use crate::stats::{self, mean_sd};
 use serde::Serialize;
 
 /// Bootstrap replications of the intervals by default (rliable's default for intervals).

@@ -126,7 +126,7 @@ fn holm_live(p: &[f64], live: &[bool]) -> Vec<f64> {
         .filter(|(_, l)| **l)
         .map(|(v, _)| if v.is_nan() { 0.0 } else { *v })
         .collect();
-    let adj = crate::quality::verdict::holm(&tested);
+    let adj = crate::stats::holm(&tested);
     let mut it = adj.into_iter();
     live.iter()
         .map(|&l| if l { it.next().unwrap_or(1.0) } else { 1.0 })

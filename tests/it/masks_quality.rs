@@ -109,7 +109,7 @@ fn false_failure_rate_matches_alpha() {
         for (name, &n) in &runs {
             assert_eq!(n, seeds, "{name} must run on every stream");
             let k = fails.get(name).copied().unwrap_or(0);
-            let pv = quality::stats::binom_two_sided(n, k, alpha);
+            let pv = psoc::stats::tails::binom_two_sided(n, k, alpha);
             assert!(
                 pv >= 0.001,
                 "p = {p}: {name} failed {k} of {n} times at α = {alpha} (binomial p-value {pv:.2e})"

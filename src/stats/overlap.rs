@@ -18,7 +18,7 @@
 //! score paired it is the paired t-test on the per-seed differences (df n − 1); with none it is
 //! Welch's test. Tests here hold both reductions against scipy's `ttest_rel` and `ttest_ind`.
 
-use super::stats::{mean_sd, t_cdf, t_quantile};
+use super::compare::{mean_sd, t_cdf, t_quantile};
 
 /// The difference d = mean(a) − mean(b) with its standard error and df.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

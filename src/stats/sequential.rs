@@ -21,6 +21,7 @@ use std::sync::{Mutex, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
+use super::quadrature::{density, simpson_coefficient};
 use crate::error::{Error, Result};
 use crate::physics::{phi, phi_inv};
 
@@ -159,11 +160,6 @@ impl Continuation {
     }
 }
 
-/// The standard normal density.
-fn density(z: f64) -> f64 {
-    (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt()
-}
-
 /// An odd number of equally spaced points from lo to hi, at most `spacing` apart (capped at
 /// [`MAX_GRID`]); empty when hi ≤ lo.
 fn simpson_grid(lo: f64, hi: f64, spacing: f64) -> Vec<f64> {
@@ -180,16 +176,7 @@ fn simpson_grid(lo: f64, hi: f64, spacing: f64) -> Vec<f64> {
 /// Simpson's weights h/3·(1, 4, 2, 4, …, 4, 1) for an odd number of points.
 fn simpson_weights(points: usize, h: f64) -> Vec<f64> {
     (0..points)
-        .map(|i| {
-            let k = if i == 0 || i + 1 == points {
-                1.0
-            } else if i % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
-            k * h / 3.0
-        })
+        .map(|i| simpson_coefficient(i, points) * h / 3.0)
         .collect()
 }
 
@@ -711,7 +698,8 @@ impl ComparisonFamily {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::stats::{n_for_equivalence, power_equivalence, tost, welch};
+    use crate::stats::compare::{tost, welch};
+    use crate::stats::power::{n_for_equivalence, power_equivalence};
     use rand::{RngExt, SeedableRng};
     use rand_distr::StandardNormal;
     use rand_xoshiro::Xoshiro256PlusPlus;

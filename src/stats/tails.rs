@@ -145,29 +145,6 @@ pub struct Gof {
     pub p_value: f64,
 }
 
-impl Gof {
-    /// The test result of this χ² fit: test `name`, statistic `chi2` with its dof, verdict at
-    /// `alpha`, a line for humans and details for machines.
-    pub(crate) fn result(
-        &self,
-        name: &'static str,
-        alpha: f64,
-        note: String,
-        detail: serde_json::Value,
-    ) -> super::verdict::TestResult {
-        super::verdict::TestResult::ran(
-            name,
-            "chi2",
-            self.chi2,
-            Some(self.dof),
-            self.p_value,
-            alpha,
-            note,
-            detail,
-        )
-    }
-}
-
 /// χ² goodness-of-fit of `observed` counts against cell probabilities `probs` (summing to 1).
 /// Adjacent cells are pooled, left to right, until each pooled cell expects at least 5
 /// counts (the usual validity rule); a remainder joins the last cell. `None` when fewer than
