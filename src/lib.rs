@@ -22,6 +22,7 @@ pub mod report;
 pub mod rl;
 pub mod rng;
 pub mod stats;
+pub mod study;
 pub mod sweep;
 pub mod train;
 pub mod validate;

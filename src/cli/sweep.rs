@@ -2,12 +2,12 @@
 //! and report it with confidence intervals (`docs/sweeps.md`).
 
 use crate::error::{Error, Result};
+use crate::study::output::Study as _;
+use crate::study::report;
 use crate::sweep::exec::{self, RunOptions};
 use crate::sweep::grid::value_text;
 use crate::sweep::plan::{self, Planned};
-use crate::sweep::report;
 use crate::sweep::slurm::{self, SlurmOptions};
-use crate::sweep::study::Study as _;
 use clap::{Args as ClapArgs, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -98,20 +98,20 @@ pub enum Cmd {
         #[arg(long, value_enum)]
         study: Vec<Study>,
         /// Actor-workload forward passes behind each point's Γ (pareto). Default 100000.
-        #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_FORWARDS)]
+        #[arg(long, default_value_t = crate::study::pareto::DEFAULT_FORWARDS)]
         forwards: u64,
         /// Relative energy difference counted as a tie on the fronts (pareto). Default 0.01.
-        #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_COST_TOLERANCE)]
+        #[arg(long, default_value_t = crate::study::pareto::DEFAULT_COST_TOLERANCE)]
         front_tolerance: f64,
         /// Bits the battery draws per setting (tolerance). Default 2^20.
-        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_BITS)]
+        #[arg(long, default_value_t = crate::study::tolerance::DEFAULT_BATTERY_BITS)]
         battery_bits: u64,
         /// The battery's family-wise α (tolerance). Default 0.01.
-        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_ALPHA)]
+        #[arg(long, default_value_t = crate::study::tolerance::DEFAULT_BATTERY_ALPHA)]
         battery_alpha: f64,
         /// Streams the battery tests per setting (tolerance), seeds study-seed, study-seed + 1, …
         /// Default 5.
-        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_STREAMS)]
+        #[arg(long, default_value_t = crate::study::tolerance::DEFAULT_BATTERY_STREAMS)]
         battery_streams: usize,
         /// Seed of the studies' own draws: the actor workload and the battery's first stream,
         /// and of the bootstrap intervals. Default 1.
@@ -125,7 +125,7 @@ pub enum Cmd {
         #[arg(long, requires = "metric")]
         delta: Option<f64>,
         /// Bootstrap replications of the IQM and probability-of-improvement intervals.
-        #[arg(long, default_value_t = crate::sweep::verdicts::DEFAULT_BOOTSTRAP_REPS)]
+        #[arg(long, default_value_t = crate::study::verdicts::DEFAULT_BOOTSTRAP_REPS)]
         bootstrap_reps: usize,
     },
     /// The pilot analysis: candidate evaluation protocols and metrics replayed on finished
@@ -235,7 +235,7 @@ fn power_of_design(dir: &Path, pilots: &[PathBuf], out: Option<&Path>) -> Result
     std::env::set_current_dir(&here).map_err(|e| Error::io_read(&here, e))?;
     let abs = plan::enter(dir)?;
     let p = plan::load(&abs)?;
-    let t = crate::sweep::design_power::plan_design(&p, &loaded)?;
+    let t = crate::study::design_power::plan_design(&p, &loaded)?;
     print!("{}", t.markdown());
     if let Some(o) = out {
         let o = here.join(o);
@@ -430,8 +430,8 @@ pub fn run(a: &Args) -> Result<()> {
             bootstrap_reps,
         } => {
             // The studies' arguments are checked before any file is written.
-            crate::sweep::pareto::check_args(*forwards, *front_tolerance)?;
-            crate::sweep::tolerance::check_args(*battery_bits, *battery_alpha, *battery_streams)?;
+            crate::study::pareto::check_args(*forwards, *front_tolerance)?;
+            crate::study::tolerance::check_args(*battery_bits, *battery_alpha, *battery_streams)?;
             let seeds: Vec<u64> = (0..*battery_streams as u64)
                 .map(|k| study_seed.wrapping_add(k))
                 .collect();
@@ -457,7 +457,7 @@ pub fn run(a: &Args) -> Result<()> {
                     }
                     Some(d.clone())
                 }
-                (None, Some(m), Some(dl)) => Some(crate::sweep::verdicts::adhoc_design(column, m, *dl)?),
+                (None, Some(m), Some(dl)) => Some(crate::study::verdicts::adhoc_design(column, m, *dl)?),
                 _ => None,
             };
             if design.is_some() && control.is_empty() {
@@ -469,16 +469,16 @@ pub fn run(a: &Args) -> Result<()> {
             // rliable's score_dict over the whole grid (the environments are its tasks), under the
             // primary metric when there is one, else the report's final value.
             let how = match &design {
-                Some(d) => crate::sweep::scores::Score::Metric {
+                Some(d) => crate::study::scores::Score::Metric {
                     column: d.column.clone(),
                     metric: d.metric,
                 },
-                None => crate::sweep::scores::Score::Final {
+                None => crate::study::scores::Score::Final {
                     column: column.clone(),
                     last: *last,
                 },
             };
-            let scores = crate::sweep::scores::scores(&p, &how)?;
+            let scores = crate::study::scores::scores(&p, &how)?;
             let facets = report::facets(&p, by.as_deref())?;
             for (name, sub) in &facets {
                 let (settings, ctrl) = report::plan_settings(sub, &control)
@@ -491,7 +491,7 @@ pub fn run(a: &Args) -> Result<()> {
                 }
                 let r = report::analyze(&settings, ctrl, column, *last)?;
                 let decided = match (&design, ctrl) {
-                    (Some(d), Some(c)) => Some(crate::sweep::verdicts::decide(
+                    (Some(d), Some(c)) => Some(crate::study::verdicts::decide(
                         sub,
                         &settings,
                         c,
@@ -517,13 +517,13 @@ pub fn run(a: &Args) -> Result<()> {
                 }
                 if study.contains(&Study::Pareto) {
                     let f =
-                        crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
+                        crate::study::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
                     files.extend(f.write(&dest, &title)?);
                     print!("\n{}", f.markdown());
                 }
                 if study.contains(&Study::Tolerance) {
                     let t =
-                        crate::sweep::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
+                        crate::study::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
                     files.extend(t.write(&dest, &title)?);
                     print!("\n{}", t.markdown());
                 }
@@ -531,8 +531,8 @@ pub fn run(a: &Args) -> Result<()> {
                 println!("\nwritten to {} ({files})\n", dest.display());
             }
             if p.design.is_some() {
-                use crate::sweep::study::Study as _;
-                let dr = crate::sweep::design_report::report(&p)?;
+                use crate::study::output::Study as _;
+                let dr = crate::study::design_report::report(&p)?;
                 let files = dr.write(&out, &format!("sweep {}", p.name))?.join(", ");
                 print!("\n{}", dr.markdown());
                 println!("\nwritten to {} ({files})\n", out.display());
@@ -593,7 +593,7 @@ pub fn run(a: &Args) -> Result<()> {
                 .unwrap_or_else(|| crate::train::column::AVERAGE_RETURN.into());
             let (settings, ctrl) = report::plan_settings(&p, &control)?;
             let ctrl = ctrl.ok_or_else(|| missing("control"))?;
-            let t = crate::sweep::power::plan_seeds(&settings, ctrl, &column, metric, delta, *alpha, *power)?;
+            let t = crate::study::power::plan_seeds(&settings, ctrl, &column, metric, delta, *alpha, *power)?;
             print!("{}", t.markdown());
             if let Some(o) = out {
                 crate::report::write_atomic(
@@ -614,8 +614,8 @@ pub fn run(a: &Args) -> Result<()> {
             max_episode_steps,
             out,
         } => {
+            use crate::study::pilot::{self, Protocol, Source};
             use crate::sweep::metric::Metric;
-            use crate::sweep::pilot::{self, Protocol, Source};
             let protocols: Vec<Protocol> = if protocol.is_empty() {
                 DEFAULT_PROTOCOLS
                     .iter()

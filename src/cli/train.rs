@@ -231,7 +231,7 @@ fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<(
 }
 
 fn compare(a: &Args) -> Result<()> {
-    use crate::sweep::report::{self, Setting};
+    use crate::study::report::{self, Setting};
     let mut groups = Vec::new();
     for c in &a.compare {
         let (label, dir) = c

@@ -12,7 +12,7 @@ use crate::epp::{self, SweepPoint};
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
 use crate::report::{self, eng, eng_sig, write_atomic};
-use crate::sweep::report::{Setting, analyze, curves_svg};
+use crate::study::report::{Setting, analyze, curves_svg};
 use crate::train::{self, Reporter, TrainConfig};
 use serde_json::{Value, json};
 use std::fmt::Write as _;

@@ -1,5 +1,6 @@
-//! Experiment sweeps (`docs/sweeps.md`): one grid file, its runs planned into a folder, run
-//! here N at a time or as a Slurm job array, and one report with confidence intervals.
+//! Running grids of runs (`docs/sweeps.md`): one grid file, its runs planned into a folder, run
+//! here N at a time or as a Slurm job array; a decision or design grid runs look by look, each
+//! look's tests deciding which seeds the next one wants.
 //!
 //! * [`grid`]: the `psoc-sweep/1` grid file and its expansion into checked runs;
 //! * [`seeds`]: seeds taken in looks, and the equality of axis values that finds a setting;
@@ -8,45 +9,23 @@
 //! * [`exec`]: running the unfinished runs and reading each run's state;
 //! * [`state`]: what the files of a run folder say: pending, running, done, failed;
 //! * [`slurm`]: the job-array script and its submission;
-//! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
-//! * [`scores`]: `scores.json`, every setting's runs × tasks scores in rliable's shape;
+//! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
 //! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
 //! * [`design`]: a grid's design: families of comparisons, their tests, pairing, allocation;
-//! * [`decide`]: a design grid's looks, recorded in decisions.json, and its verdict words;
-//! * [`design_report`]: the report by family, with its dose-response and pooled summaries;
-//! * [`design_power`]: a design's seeds planned on a pilot, Holm against Dunnett;
-//! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
-//! * [`pilot`]: candidate evaluation protocols and metrics replayed on finished grids;
-//! * [`power`]: seeds per arm for a decision at δ, and the power of the seeds a grid has;
-//! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
-//! * [`pareto`]: the reward–energy front of a report's settings (issue 14, study 1);
-//! * [`verdicts`]: the decision report: every metric, IQM and probability of improvement with
-//!   bootstrap intervals, TOST, and each comparison's verdict;
-//! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level (studies 2, 4).
+//! * [`decide`]: a design grid's looks, recorded in decisions.json, and its verdict words.
 //!
-//! Offers the CLI `psoc sweep plan|run|status|slurm|report`, and the report code behind
-//! `psoc train --compare`. Depends on `train` for the runs themselves, on `epp` for the actor
-//! workload's Γ, on `quality` for the battery and on `stats` for every number it infers.
+//! Offers the CLI `psoc sweep plan|run|status|slurm`, and to the studies (`crate::study`) the
+//! planned folder, each run's state and score, and the looks' records. Depends on `train` for
+//! the runs themselves and on `stats` for the looks' tests and boundaries.
 
 pub mod decide;
 pub mod design;
-pub mod design_power;
-pub mod design_report;
 pub mod exec;
 pub mod grid;
 pub mod lock;
 pub mod looks;
 pub mod metric;
-pub mod pareto;
-pub mod pilot;
 pub mod plan;
-pub mod power;
-pub mod recorded;
-pub mod report;
-pub mod scores;
 pub mod seeds;
 pub mod slurm;
 pub mod state;
-pub mod study;
-pub mod tolerance;
-pub mod verdicts;

@@ -93,9 +93,9 @@ fn looks_take_seeds_until_decided_and_the_record_is_checked() {
     assert_eq!(looks::wanted(&p, &l).unwrap().0, None);
     // The report gives a comparison decided at look 0 that look's test — its three seeds
     // against the control's first three — not the control's five seeds of the later look.
-    let (settings, control) = psoc::sweep::report::plan_settings(&p, &[("keep".into(), "1".into())]).unwrap();
+    let (settings, control) = psoc::study::report::plan_settings(&p, &[("keep".into(), "1".into())]).unwrap();
     let design = p.decision.clone().unwrap();
-    let d = psoc::sweep::verdicts::decide(&p, &settings, control.unwrap(), &design, 200, 1).unwrap();
+    let d = psoc::study::verdicts::decide(&p, &settings, control.unwrap(), &design, 200, 1).unwrap();
     let row = d.rows.iter().find(|r| r.setting == "keep=0.8").unwrap();
     let c = row.vs_control.as_ref().unwrap();
     assert_eq!((c.look, c.n_decided), (Some(0), 3));

@@ -11,11 +11,11 @@
 //! `scores.json` (rliable cannot take an empty matrix) and listed with no seeds in
 //! `scores_meta.json`, which names the tasks (the columns), the score and each row's seed.
 
-use super::metric::{Metric, evaluations};
-use super::plan::{Plan, setting_label};
-use super::state::{State, state};
 use crate::error::{Error, Result};
 use crate::report::write_json;
+use crate::sweep::metric::{Metric, evaluations};
+use crate::sweep::plan::{Plan, setting_label};
+use crate::sweep::state::{State, state};
 use serde::{Serialize, Serializer};
 use std::path::Path;
 
@@ -42,7 +42,7 @@ impl Score {
         let column = match self {
             Score::Metric { column, .. } | Score::Final { column, .. } => column,
         };
-        let col = super::looks::run_column(dir, column)?;
+        let col = crate::sweep::looks::run_column(dir, column)?;
         Ok(match self {
             Score::Metric { metric, .. } => metric.score(&evaluations(&col), col.len()),
             Score::Final { last, .. } => super::report::final_of(&col, *last),

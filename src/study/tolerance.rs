@@ -685,7 +685,7 @@ impl Tolerance {
     }
 }
 
-impl super::study::Study for Tolerance {
+impl super::output::Study for Tolerance {
     fn stem(&self) -> &'static str {
         "tolerance"
     }

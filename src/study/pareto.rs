@@ -406,7 +406,7 @@ impl Front {
     }
 }
 
-impl super::study::Study for Front {
+impl super::output::Study for Front {
     fn stem(&self) -> &'static str {
         "pareto"
     }

@@ -9,9 +9,6 @@
 //! `decisions.json`), never with seeds run after it. An open comparison shows interim numbers
 //! on the finished seeds, marked as such: they are not a verdict.
 
-use super::decide::{self, Layout, Record, Verdict};
-use super::design::{Design, Test};
-use super::plan::Plan;
 use super::report::{fixed, pval};
 use crate::error::Result;
 use crate::physics::{phi, phi_inv};
@@ -19,6 +16,9 @@ use crate::report::{csv_line, csv_num};
 use crate::stats::meta::{self, DoseFit, Pooled};
 use crate::stats::overlap::Difference;
 use crate::stats::power::power_two_sided;
+use crate::sweep::decide::{self, Layout, Record, Verdict};
+use crate::sweep::design::{Design, Test};
+use crate::sweep::plan::Plan;
 use serde::Serialize;
 
 /// One comparison's row.
@@ -320,10 +320,10 @@ impl DesignReport {
             self.metric,
             self.column,
             self.alpha,
-            matches!(d.pairing, super::design::Pairing::Seed),
+            matches!(d.pairing, crate::sweep::design::Pairing::Seed),
             match d.allocation {
-                super::design::Allocation::SqrtK => "a control of k arms runs ⌈√k·n⌉ seeds",
-                super::design::Allocation::Equal => "equal",
+                crate::sweep::design::Allocation::SqrtK => "a control of k arms runs ⌈√k·n⌉ seeds",
+                crate::sweep::design::Allocation::Equal => "equal",
             },
             d.seeds.first,
             d.seeds.n0,
@@ -497,7 +497,7 @@ fn pooled_line(what: &str, p: &Pooled) -> String {
     )
 }
 
-impl super::study::Study for DesignReport {
+impl super::output::Study for DesignReport {
     fn stem(&self) -> &'static str {
         "decisions"
     }

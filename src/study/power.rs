@@ -7,12 +7,12 @@
 //! The spread is the pooled standard deviation of the setting's and the control's scores
 //! (equal n, common σ: the assumption of the noncentral-t power of [`crate::stats::power`]).
 
-use super::looks::run_score;
-use super::metric::Metric;
 use super::report::Setting;
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
 use crate::stats::{self, mean_sd};
+use crate::sweep::looks::run_score;
+use crate::sweep::metric::Metric;
 use serde::Serialize;
 
 /// The most seeds per arm `sweep power` looks for.

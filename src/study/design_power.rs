@@ -11,18 +11,18 @@
 //! with the host resolved (`float` for ideal masks when none is named) and no-dropout written
 //! one way (dropout at `none` and keep 1 are one setting: no mask is drawn in either).
 
-use super::decide::{self, kinds};
-use super::design::{Design, Test};
-use super::looks::run_score;
-use super::plan::Plan;
 use super::report::fixed;
-use super::state::{State, state};
 use crate::error::{Error, Result};
 use crate::physics::phi;
 use crate::report::{csv_line, csv_num};
 use crate::stats::multiplicity::dunnett_critical;
 use crate::stats::sequential::{ComparisonFamily, Spending, nominal_levels};
 use crate::stats::{mean_sd, t_quantile};
+use crate::sweep::decide::{self, kinds};
+use crate::sweep::design::{Design, Test};
+use crate::sweep::looks::run_score;
+use crate::sweep::plan::Plan;
+use crate::sweep::state::{State, state};
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -159,7 +159,12 @@ fn seconds_per_run(pilots: &[Plan]) -> f64 {
         .iter()
         .flat_map(|p| p.runs.iter().map(move |r| p.run_dir(r)))
         .filter(|d| state(d) == State::Done)
-        .filter_map(|d| super::looks::run_column(&d, "WallSeconds").ok()?.last().copied())
+        .filter_map(|d| {
+            crate::sweep::looks::run_column(&d, "WallSeconds")
+                .ok()?
+                .last()
+                .copied()
+        })
         .filter(|x| x.is_finite())
         .collect();
     if v.is_empty() {
@@ -211,8 +216,10 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
             let (fa, fr) = (lay.resolved.factor[c.arm], lay.resolved.factor[c.reference]);
             let unpaired = sa * sa / fa + sb * sb / fr;
             let paired = match d.pairing {
-                super::design::Pairing::Seed => unpaired - 2.0 * rho * sa * sb * fa.min(fr) / (fa * fr),
-                super::design::Pairing::None => unpaired,
+                crate::sweep::design::Pairing::Seed => {
+                    unpaired - 2.0 * rho * sa * sb * fa.min(fr) / (fa * fr)
+                }
+                crate::sweep::design::Pairing::None => unpaired,
             };
             let (sd_p, sd_u) = (paired.max(0.0).sqrt(), unpaired.sqrt());
             // The last look's nominal level at the comparison's level a, two-sided or one-sided.

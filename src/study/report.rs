@@ -12,13 +12,13 @@
 //!
 //! It writes Markdown, CSV and JSON twins, and the figures.
 
-use super::grid::{json_eq, value_text};
-use super::plan::{Plan, setting_label};
-use super::state::{State, state};
 use crate::error::{Error, Result};
 use crate::report::plot::{Band, bands_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
 use crate::stats::{self, Interval, Welch};
+use crate::sweep::grid::{json_eq, value_text};
+use crate::sweep::plan::{Plan, setting_label};
+use crate::sweep::state::{State, state};
 use crate::train::{column, progress};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -337,7 +337,7 @@ pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
                 .join(", ")
         )));
     }
-    let text = |r: &super::plan::Run| {
+    let text = |r: &crate::sweep::plan::Run| {
         r.assignment
             .iter()
             .find(|(k, _)| k == axis)
@@ -514,7 +514,7 @@ pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -
     bands_svg(&bands, title, x_desc, y_desc, x_from).map_err(|e| e.context("learning-curve plot"))
 }
 
-impl super::study::Study for Report {
+impl super::output::Study for Report {
     fn stem(&self) -> &'static str {
         "report"
     }

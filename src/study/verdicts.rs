@@ -10,20 +10,20 @@
 //! p, the probability of improvement over the control P(X > Y) (rliable; the Mann–Whitney U
 //! over n·m) with its 95% bootstrap interval, the power of the seeds at hand at δ, and the
 //! verdict:
-//! * a grid with a `decision` takes it from its looks ([`super::looks`]): the family of all
+//! * a grid with a `decision` takes it from its looks ([`crate::sweep::looks`]): the family of all
 //!   comparisons' hypotheses, Holm's procedure with Lan–DeMets boundaries;
 //! * without one (`--metric`, `--delta` on any grid), from one look at all the seeds: the
 //!   same procedure with a single look, which is Holm's correction over the family.
 
-use super::grid::Decision;
-use super::looks::{self, Looks, Verdict};
-use super::metric::Metric;
-use super::plan::Plan;
 use super::report::{ALPHA, Setting, fixed, pval};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
 use crate::stats::sequential::{Family, Kind, Spending};
 use crate::stats::{self, mean_sd};
+use crate::sweep::grid::Decision;
+use crate::sweep::looks::{self, Looks, Verdict};
+use crate::sweep::metric::Metric;
+use crate::sweep::plan::Plan;
 use serde::Serialize;
 
 /// Bootstrap replications of the intervals by default (rliable's default for intervals).
@@ -456,7 +456,7 @@ pub fn adhoc_design(column: &str, metric: &str, delta: f64) -> Result<Decision> 
         delta,
         alpha: ALPHA,
         power: 0.8,
-        seeds: super::grid::Seeds {
+        seeds: crate::sweep::grid::Seeds {
             first: 0,
             n0: 2,
             step: 1,
@@ -466,7 +466,7 @@ pub fn adhoc_design(column: &str, metric: &str, delta: f64) -> Result<Decision> 
     })
 }
 
-impl super::study::Study for Decided {
+impl super::output::Study for Decided {
     fn stem(&self) -> &'static str {
         "decision"
     }

@@ -19,12 +19,12 @@
 //! control's mean, their ratio, the seeds per arm a decision at δ (a fraction of the
 //! control's mean) needs, and the cost of one run in environment steps.
 
-use super::metric::{Metric, evaluations};
-use super::plan::Plan;
 use super::report::{Setting, facets, plan_settings};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
 use crate::stats::{self, mean_sd};
+use crate::sweep::metric::{Metric, evaluations};
+use crate::sweep::plan::Plan;
 use crate::train::{column as col, progress};
 use serde::Serialize;
 use std::path::Path;
