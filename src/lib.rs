@@ -12,6 +12,7 @@ pub mod demo;
 pub mod env;
 pub mod epp;
 pub mod error;
+pub mod explore;
 pub mod host;
 pub mod hw;
 pub mod mask;

@@ -1,5 +1,5 @@
 //! `psoc explore RUN_DIR --masks SPEC …`: the exploration signature of mask sources on a
-//! trained policy (`crate::train::signature`, `docs/EXPLORATION.md`).
+//! trained policy (`crate::explore`, `docs/EXPLORATION.md`).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -7,7 +7,7 @@ use std::time::Instant;
 use clap::Args as ClapArgs;
 
 use crate::error::Result;
-use crate::train::signature::{self, DEFAULT_ALPHA, DEFAULT_PERMUTATIONS, DEFAULT_STEPS, Settings};
+use crate::explore::{self, DEFAULT_ALPHA, DEFAULT_PERMUTATIONS, DEFAULT_STEPS, Settings};
 
 /// Measure how each mask source perturbs a trained actor's actions (Δa = masked − clean on the
 /// clean policy's states), and test its variance and autocorrelation against ideal masks.
@@ -48,14 +48,14 @@ pub fn run(a: &Args) -> Result<()> {
     };
     let t0 = Instant::now();
     let quiet = a.quiet;
-    let ex = signature::explore(&a.run_dir, &a.masks, &settings, &mut |m| {
+    let ex = explore::explore(&a.run_dir, &a.masks, &settings, &mut |m| {
         if !quiet {
             eprintln!("explore: {m} ({:.1} s)", t0.elapsed().as_secs_f64());
         }
     })?;
     let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("exploration"));
-    signature::write(&ex, &out)?;
-    print!("{}", signature::markdown_table(&ex));
+    explore::write(&ex, &out)?;
+    print!("{}", explore::markdown_table(&ex));
     if !quiet {
         eprintln!(
             "written: {}/{{explore.md, explore.csv, explore.json}} in {:.1} s",

@@ -11,6 +11,7 @@
 //! * [`multiplicity`]: Holm's step-down (the crate's one copy), Dunnett's critical value;
 //! * [`sequential`]: group-sequential seeds: α-spending boundaries, Holm across a family of them;
 //! * [`meta`]: the dose-response line and the random-effects pool over a non-ideality's levels;
+//! * [`permutation`]: the random swaps and sign flips of exact permutation tests, and their tallies;
 //! * [`quadrature`]: Simpson's rule and the normal density the integrals share.
 //!
 //! Φ, Φ⁻¹ and erfc stay in [`crate::physics`] (the switch law needs them; 1e-15 against statrs'
@@ -21,6 +22,7 @@ pub mod compare;
 pub mod meta;
 pub mod multiplicity;
 pub mod overlap;
+pub mod permutation;
 pub mod power;
 pub mod quadrature;
 pub mod rliable;

@@ -15,7 +15,6 @@
 //! * [`sources`]: one mask source from a `--masks` setting, with a run's constructors.
 //! * [`eval`]: a finished run's policy replayed (`psoc eval`): returns and the qpos/qvel path;
 //! * [`policy`]: a finished run's policy, loaded and checked against its config.json;
-//! * [`signature`]: the exploration signature of a mask source (`psoc explore`);
 //! * [`variant`]: `variant.json`, the flat settings viskit reads beside progress.csv;
 //! * [`tensorboard`]: the run's TensorBoard event file (`--tensorboard`), made from its rows.
 //!
@@ -36,7 +35,6 @@ pub mod progress;
 pub mod reporter;
 pub mod rows;
 pub mod run;
-pub mod signature;
 pub mod sources;
 pub mod tensorboard;
 pub mod variant;

@@ -8,7 +8,7 @@
 //! of the 32-lane PCMOS array: unit j always reads lane j, and consecutive steps read
 //! consecutive evaluations of it, so a lane's AR(1) correlation reaches the lag-1
 //! autocorrelation of Δa directly. (At the input, Pendulum's 3 bits a step would put a lane's
-//! next evaluation 10–11 steps later: `train::signature::lane_sharing`.)
+//! next evaluation 10–11 steps later: `explore::lanes::lane_sharing`.)
 
 use crate::common::{bad, ok, psoc_in_root};
 use psoc::train::{self, Reporter, TrainConfig};
