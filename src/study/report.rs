@@ -225,6 +225,16 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
     })
 }
 
+/// The axes a setting is named by (every axis but `seed`), comma-separated.
+fn named_axes(plan: &Plan) -> String {
+    plan.axes
+        .iter()
+        .filter(|a| *a != "seed")
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The settings of a plan: its runs grouped by every axis value but the seed, in plan order,
 /// finished runs only; and the index of the control setting, the one whose axis values match
 /// every `AXIS=VALUE` of `control`.
@@ -233,12 +243,7 @@ pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<S
         if !plan.axes.contains(k) || k == "seed" {
             return Err(Error::bad_input(format!(
                 "--control: `{k}` is not an axis of this sweep; valid: {}",
-                plan.axes
-                    .iter()
-                    .filter(|a| *a != "seed")
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                named_axes(plan)
             )));
         }
     }
@@ -329,12 +334,7 @@ pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
     if !plan.axes.iter().any(|a| a == axis) || axis == "seed" {
         return Err(Error::bad_input(format!(
             "--by: `{axis}` is not an axis of this sweep; valid: {}",
-            plan.axes
-                .iter()
-                .filter(|a| *a != "seed")
-                .cloned()
-                .collect::<Vec<_>>()
-                .join(", ")
+            named_axes(plan)
         )));
     }
     let text = |r: &crate::sweep::plan::Run| {
