@@ -12,13 +12,13 @@
 //!
 //! It writes Markdown, CSV and JSON twins, and the figures.
 
-use super::grid::{json_eq, value_text};
-use super::plan::{Plan, setting_label};
-use super::state::{State, state};
-use super::stats::{self, Interval, Welch};
 use crate::error::{Error, Result};
 use crate::report::plot::{Band, bands_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
+use crate::stats::{self, Interval, Welch};
+use crate::sweep::grid::{json_eq, value_text};
+use crate::sweep::plan::{Plan, setting_label};
+use crate::sweep::state::{State, state};
 use crate::train::{column, progress};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -225,6 +225,16 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
     })
 }
 
+/// The axes a setting is named by (every axis but `seed`), comma-separated.
+fn named_axes(plan: &Plan) -> String {
+    plan.axes
+        .iter()
+        .filter(|a| *a != "seed")
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The settings of a plan: its runs grouped by every axis value but the seed, in plan order,
 /// finished runs only; and the index of the control setting, the one whose axis values match
 /// every `AXIS=VALUE` of `control`.
@@ -233,12 +243,7 @@ pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<S
         if !plan.axes.contains(k) || k == "seed" {
             return Err(Error::bad_input(format!(
                 "--control: `{k}` is not an axis of this sweep; valid: {}",
-                plan.axes
-                    .iter()
-                    .filter(|a| *a != "seed")
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                named_axes(plan)
             )));
         }
     }
@@ -329,15 +334,10 @@ pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
     if !plan.axes.iter().any(|a| a == axis) || axis == "seed" {
         return Err(Error::bad_input(format!(
             "--by: `{axis}` is not an axis of this sweep; valid: {}",
-            plan.axes
-                .iter()
-                .filter(|a| *a != "seed")
-                .cloned()
-                .collect::<Vec<_>>()
-                .join(", ")
+            named_axes(plan)
         )));
     }
-    let text = |r: &super::plan::Run| {
+    let text = |r: &crate::sweep::plan::Run| {
         r.assignment
             .iter()
             .find(|(k, _)| k == axis)
@@ -514,7 +514,7 @@ pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -
     bands_svg(&bands, title, x_desc, y_desc, x_from).map_err(|e| e.context("learning-curve plot"))
 }
 
-impl super::study::Study for Report {
+impl super::output::Study for Report {
     fn stem(&self) -> &'static str {
         "report"
     }
