@@ -186,6 +186,21 @@ pub enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Pack a grid into DIR/pack.zst (psoc-pack/1): sweep.json, runs.csv, looks and every run's
+    /// config.json, progress.csv, done.json, variant.json, policy.json; report, power and pilot
+    /// read it as they read folders. The packed files are removed unless --keep-folders.
+    Pack {
+        dir: PathBuf,
+        /// Which policy.json files to keep: all (every one in the folders) or first (per setting
+        /// the finished run with the smallest seed, the store's rule).
+        #[arg(long, value_enum, default_value = "all")]
+        policies: crate::sweep::store::Policies,
+        /// Leave the packed files in their folders.
+        #[arg(long)]
+        keep_folders: bool,
+    },
+    /// Give a packed grid's folders back byte for byte from DIR/pack.zst, and remove the pack.
+    Unpack { dir: PathBuf },
 }
 
 /// The candidate protocols of `sweep pilot` when none is given.
@@ -667,6 +682,45 @@ pub fn run(a: &Args) -> Result<()> {
                 crate::report::write_atomic(&o.join("pilot.csv"), r.csv().as_bytes())?;
                 crate::report::write_json(&o.join("pilot.json"), &r)?;
             }
+            Ok(())
+        }
+        Cmd::Pack {
+            dir,
+            policies,
+            keep_folders,
+        } => {
+            let abs = plan::enter(dir)?;
+            let p = plan::load(&abs)?;
+            let o = crate::sweep::store::pack(&p, *policies, *keep_folders)?;
+            let left: Vec<String> = o.left.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
+            println!(
+                "{}: packed {} files of {} runs ({} bytes) into {} ({} bytes){}{}",
+                dir.display(),
+                o.files,
+                o.runs,
+                o.bytes_in,
+                crate::sweep::store::PACK_FILE,
+                o.bytes_out,
+                if *keep_folders {
+                    "; the folders are kept"
+                } else {
+                    "; the packed files are removed"
+                },
+                if left.is_empty() {
+                    String::new()
+                } else {
+                    format!("; left in the run folders: {}", left.join(", "))
+                }
+            );
+            Ok(())
+        }
+        Cmd::Unpack { dir } => {
+            let n = crate::sweep::store::unpack(dir)?;
+            println!(
+                "{}: unpacked {n} files; {} removed",
+                dir.display(),
+                crate::sweep::store::PACK_FILE
+            );
             Ok(())
         }
     }

@@ -254,7 +254,7 @@ fn design(plan: &Plan) -> Result<&Design> {
 pub fn read(plan: &Plan) -> Result<Record> {
     let d = design(plan)?;
     let p = plan.dir.join(RECORD_FILE);
-    if !p.exists() {
+    if !super::store::exists(&p) {
         return Ok(Record {
             format: RECORD_FORMAT.into(),
             grid_sha256: plan.grid_sha256.clone(),
@@ -262,7 +262,7 @@ pub fn read(plan: &Plan) -> Result<Record> {
             looks: Vec::new(),
         });
     }
-    let text = std::fs::read_to_string(&p).map_err(|e| Error::io_read(&p, e))?;
+    let text = super::store::read_to_string(&p)?;
     let r: Record = serde_json::from_str(&text)
         .map_err(|e| Error::bad_input(format!("{}: not a {RECORD_FORMAT} record: {e}", p.display())))?;
     if r.format != RECORD_FORMAT {

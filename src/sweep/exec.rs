@@ -121,6 +121,7 @@ fn look_summary(l: &super::looks::Look) -> String {
 /// wants, then the look, then the runs the following look wants, until every comparison is
 /// decided or the last look is taken; the runs no look wants are left pending.
 pub fn run(plan: &Plan, opt: &RunOptions) -> Result<Outcome> {
+    super::store::refuse_packed(&plan.dir, "run")?;
     if plan.design.is_some() {
         return run_design(plan, opt);
     }

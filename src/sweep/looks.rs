@@ -166,7 +166,7 @@ fn layout(plan: &Plan, d: &Decision) -> Result<Layout> {
 pub fn read(plan: &Plan) -> Result<Looks> {
     let d = decision(plan)?;
     let p = plan.dir.join(LOOKS_FILE);
-    if !p.exists() {
+    if !super::store::exists(&p) {
         return Ok(Looks {
             format: LOOKS_FORMAT.into(),
             grid_sha256: plan.grid_sha256.clone(),
@@ -174,7 +174,7 @@ pub fn read(plan: &Plan) -> Result<Looks> {
             looks: Vec::new(),
         });
     }
-    let text = std::fs::read_to_string(&p).map_err(|e| Error::io_read(&p, e))?;
+    let text = super::store::read_to_string(&p)?;
     let l: Looks = serde_json::from_str(&text)
         .map_err(|e| Error::bad_input(format!("{}: not a {LOOKS_FORMAT} record: {e}", p.display())))?;
     if l.format != LOOKS_FORMAT {
@@ -273,7 +273,7 @@ fn scores(plan: &Plan, ranks: &[Option<usize>], n: usize, d: &Decision) -> Resul
 /// error naming the file and the columns there are.
 pub fn run_column(dir: &Path, column: &str) -> Result<Vec<f64>> {
     let p = dir.join("progress.csv");
-    let (h, rows) = progress::read(&p)?;
+    let (h, rows) = progress::parse(super::store::read(&p)?.as_slice(), &p)?;
     let i = h.iter().position(|c| c == column).ok_or_else(|| {
         Error::bad_input(format!(
             "{}: no column `{column}`; valid: {}",

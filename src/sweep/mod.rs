@@ -7,6 +7,8 @@
 //! * [`lock`]: one runner per run, and dead owners' locks broken;
 //! * [`exec`]: running the unfinished runs and reading each run's state;
 //! * [`state`]: what the files of a run folder say: pending, running, done, failed;
+//! * [`store`]: a finished grid packed into one file, and the loading layer that reads a
+//!   grid's files from its folders or its pack;
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
 //! * [`scores`]: `scores.json`, every setting's runs × tasks scores in rliable's shape;
@@ -28,7 +30,7 @@
 //!   bootstrap intervals, TOST, and each comparison's verdict;
 //! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level (studies 2, 4).
 //!
-//! Offers the CLI `psoc sweep plan|run|status|slurm|report`, and the report code behind
+//! Offers the CLI `psoc sweep plan|run|status|slurm|report|pack|unpack`, and the report code behind
 //! `psoc train --compare`. Depends on `train` for the runs themselves, on `epp` for the actor
 //! workload's Γ and on `quality` for the battery.
 
@@ -55,6 +57,7 @@ pub mod sequential;
 pub mod slurm;
 pub mod state;
 pub mod stats;
+pub mod store;
 pub mod study;
 pub mod tolerance;
 pub mod verdicts;

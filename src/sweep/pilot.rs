@@ -156,7 +156,7 @@ struct Curve {
 
 fn read_curve(dir: &Path, column: &str) -> Result<Curve> {
     let p = dir.join("progress.csv");
-    let (h, rows) = progress::read(&p)?;
+    let (h, rows) = progress::parse(super::store::read(&p)?.as_slice(), &p)?;
     let get = |name: &str| -> Option<Vec<f64>> {
         let i = h.iter().position(|c| c == name)?;
         Some(rows.iter().map(|r| r[i]).collect())

@@ -83,6 +83,7 @@ pub enum Planned {
 
 /// Plan the grid file `grid_path` into `dir`.
 pub fn plan(grid_path: &Path, dir: &Path) -> Result<Planned> {
+    super::store::refuse_packed(dir, "plan a grid into")?;
     let bytes = std::fs::read(grid_path).map_err(|e| Error::io_read(grid_path, e))?;
     let text = String::from_utf8(bytes.clone())
         .map_err(|_| Error::bad_input(format!("{}: not UTF-8 text", grid_path.display())))?;
@@ -159,7 +160,7 @@ fn runs_csv(g: &grid::Grid, runs: &[PlannedRun], n: usize) -> Result<Vec<u8>> {
 }
 
 fn read_json(p: &Path) -> Result<Value> {
-    let t = std::fs::read_to_string(p).map_err(|e| Error::io_read(p, e))?;
+    let t = super::store::read_to_string(p)?;
     serde_json::from_str(&t).map_err(|e| Error::bad_input(format!("{}: not valid JSON: {e}", p.display())))
 }
 
@@ -169,7 +170,7 @@ fn read_json(p: &Path) -> Result<Value> {
 pub fn enter(dir: &Path) -> Result<PathBuf> {
     let abs = std::fs::canonicalize(dir).map_err(|e| Error::io_read(dir, e))?;
     let sj = abs.join("sweep.json");
-    if !sj.exists() {
+    if !super::store::exists(&sj) {
         return Err(Error::bad_input(format!(
             "{}: holds no sweep.json; plan a grid into it first with `psoc sweep plan GRID.json --out {}`",
             dir.display(),
@@ -214,8 +215,8 @@ pub fn load(dir: &Path) -> Result<Plan> {
         .map(|v| v.as_str().map(String::from).ok_or_else(|| bad("axes")))
         .collect::<Result<_>>()?;
     let rc = dir.join("runs.csv");
-    let file = std::fs::File::open(&rc).map_err(|e| Error::io_read(&rc, e))?;
-    let mut r = csv::ReaderBuilder::new().from_reader(file);
+    let file = super::store::read(&rc)?;
+    let mut r = csv::ReaderBuilder::new().from_reader(file.as_slice());
     let csv_err = |e: csv::Error| Error::bad_input(format!("{}: {e}", rc.display()));
     let header: Vec<String> = r.headers().map_err(csv_err)?.iter().map(String::from).collect();
     let mut want = vec!["index".to_string(), "folder".to_string()];
@@ -258,7 +259,7 @@ pub fn load(dir: &Path) -> Result<Plan> {
             })
             .collect();
         let cp = dir.join(&folder).join("config.json");
-        let text = std::fs::read_to_string(&cp).map_err(|e| Error::io_read(&cp, e))?;
+        let text = super::store::read_to_string(&cp)?;
         let config = TrainConfig::resolve(Some((&text, &cp.display().to_string())), &[])?;
         runs.push(Run {
             index: i,

@@ -33,7 +33,7 @@ impl Recorded {
     /// Read a finished run's `config.json`.
     pub fn read(path: &Path) -> Result<Recorded> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;
+        let text = super::store::read_to_string(path)?;
         let doc: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| Error::bad_input(format!("{origin}: not valid JSON: {e}")))?;
         let missing = |f: &str| {

@@ -105,7 +105,7 @@ struct RunData {
 
 fn read_run(dir: &Path, column: &str) -> Result<RunData> {
     let p = dir.join("progress.csv");
-    let (h, rows) = progress::read(&p)?;
+    let (h, rows) = progress::parse(super::store::read(&p)?.as_slice(), &p)?;
     let get = |name: &str| -> Option<Vec<f64>> {
         let i = h.iter().position(|c| c == name)?;
         Some(rows.iter().map(|r| r[i]).collect())

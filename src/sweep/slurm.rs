@@ -67,6 +67,7 @@ fn shell_quote(s: &str) -> String {
 /// Write `DIR/slurm/array.sbatch` for the runs of `plan` not yet done; `None` when every run
 /// is done. `exe` is the psoc binary the tasks run.
 pub fn write_script(plan: &Plan, opt: &SlurmOptions, exe: &Path) -> Result<Option<(PathBuf, Vec<usize>)>> {
+    super::store::refuse_packed(&plan.dir, "run")?;
     if let Some(t) = &opt.time {
         check_time(t)?;
     }

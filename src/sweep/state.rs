@@ -36,14 +36,14 @@ impl State {
 
 /// Epochs in a run folder's progress.csv (0 when it has none).
 pub fn epochs_done(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("progress.csv"))
+    super::store::read_to_string(&dir.join("progress.csv"))
         .map(|t| t.lines().count().saturating_sub(1))
         .unwrap_or(0)
 }
 
 /// The state of the run in folder `dir`.
 pub fn state(dir: &Path) -> State {
-    if dir.join(DONE_FILE).exists() {
+    if super::store::exists(&dir.join(DONE_FILE)) {
         return State::Done;
     }
     if let Some(Some(o)) = lock::owner(&dir.join(lock::LOCK_FILE))
@@ -54,7 +54,7 @@ pub fn state(dir: &Path) -> State {
             pid: o.pid,
         };
     }
-    if let Ok(t) = std::fs::read_to_string(dir.join(FAILED_FILE)) {
+    if let Ok(t) = super::store::read_to_string(&dir.join(FAILED_FILE)) {
         let error = serde_json::from_str::<serde_json::Value>(&t)
             .ok()
             .and_then(|v| v["error"].as_str().map(String::from))

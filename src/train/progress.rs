@@ -196,10 +196,15 @@ fn check_header(path: &Path, found: &[String], want: &[&str]) -> Result<()> {
 /// column and every value must be a number (`nan` allowed).
 pub fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let file = std::fs::File::open(path).map_err(|e| Error::io_read(path, e))?;
+    parse(file, path)
+}
+
+/// [`read`] of a progress.csv's bytes from `source` (named `path` in errors).
+pub fn parse(source: impl std::io::Read, path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let mut r = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
-        .from_reader(file);
+        .from_reader(source);
     let bad = |e: csv::Error| Error::bad_input(format!("{}: {e}", path.display()));
     let header: Vec<String> = r.headers().map_err(bad)?.iter().map(String::from).collect();
     let mut rows = Vec::new();

@@ -28,6 +28,7 @@ mod studies;
 mod sweep;
 mod sweep_design;
 mod sweep_looks;
+mod sweep_pack;
 mod train_hopper;
 mod train_learn;
 mod train_resume;

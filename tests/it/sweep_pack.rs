@@ -1,0 +1,241 @@
+//! The packed form of a grid (`psoc sweep pack|unpack`, docs/sweeps.md "The results store"):
+//! unpacking gives every folder back byte for byte; `sweep report`, `power`, `pilot` and
+//! `status` read the pack exactly as they read the folders; running a packed grid is refused;
+//! a pack that lies is refused whole (exit 2, the field named, nothing written).
+
+use crate::common::{bad, ok, psoc};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Every file under `dir` with its bytes, by relative path.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn copy(from: &Path, to: &Path) {
+    for (rel, bytes) in tree(from) {
+        let p = to.join(rel);
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, bytes).unwrap();
+    }
+}
+
+/// A finished 6-run grid (keep {0.8, 1} × seed {1, 2, 3}, DDPG on PointMass, 3 short epochs)
+/// planned and run in `t/grid-packed`, with one pending run (its folder holds only config.json).
+fn finished_grid(t: &Path) {
+    let g = r#"{ "format": "psoc-sweep/1", "name": "packed",
+  "base": { "algo": "ddpg", "env": "PointMass", "epochs": 3, "dropout_at": "input", "masks": "ideal",
+            "ddpg": { "epoch_length": 200, "min_pool_size": 200, "eval_samples": 200 } },
+  "axes": { "keep": [0.8, 1.0], "seed": [1, 2, 3, 4] } }"#;
+    std::fs::write(t.join("grid.json"), g).unwrap();
+    ok(&psoc(&["sweep", "plan", "grid.json", "--out", "grid-packed"], t));
+    ok(&psoc(
+        &[
+            "sweep",
+            "run",
+            "grid-packed",
+            "--jobs",
+            "2",
+            "--plain",
+            "--only",
+            "0,1,2,4,5,6",
+        ],
+        t,
+    ));
+}
+
+#[test]
+fn a_packed_grid_unpacks_byte_for_byte_and_reports_as_its_folders() {
+    let d = tempfile::tempdir().unwrap();
+    let t = d.path();
+    finished_grid(t);
+    copy(&t.join("grid-packed"), &t.join("grid-folders"));
+    let before = tree(&t.join("grid-packed"));
+    assert!(
+        before.keys().any(|k| k.ends_with("policy.json")) && before.contains_key("runs/0003/config.json")
+    );
+
+    let s = ok(&psoc(&["sweep", "pack", "grid-packed"], t));
+    assert!(s.contains("packed") && s.contains("pack.zst"), "{s}");
+    let packed = tree(&t.join("grid-packed"));
+    assert!(packed.contains_key("pack.zst"));
+    for k in packed.keys() {
+        assert!(
+            k == "pack.zst" || !(k.ends_with(".json") || k.ends_with(".csv")),
+            "{k} left beside the pack"
+        );
+    }
+
+    // every reader sees the pack as the folders
+    for args in [
+        vec!["sweep", "report", "DIR", "--control", "keep=1", "--out", "OUT"],
+        vec![
+            "sweep",
+            "report",
+            "DIR",
+            "--control",
+            "keep=1",
+            "--metric",
+            "auc",
+            "--delta",
+            "5",
+            "--out",
+            "OUT",
+        ],
+        vec![
+            "sweep",
+            "power",
+            "DIR",
+            "--control",
+            "keep=1",
+            "--metric",
+            "auc",
+            "--delta",
+            "5",
+            "--out",
+            "OUT",
+        ],
+        vec![
+            "sweep",
+            "pilot",
+            "DIR@keep=1",
+            "--protocol",
+            "every=1",
+            "--out",
+            "OUT",
+        ],
+        vec!["sweep", "status", "DIR", "--json"],
+    ] {
+        let mut outs = Vec::new();
+        for (dir, out) in [("grid-packed", "r-pack"), ("grid-folders", "r-folders")] {
+            let _ = std::fs::remove_dir_all(t.join(out));
+            let a: Vec<String> = args
+                .iter()
+                .map(|a| a.replace("DIR", dir).replace("OUT", out))
+                .collect();
+            let a: Vec<&str> = a.iter().map(String::as_str).collect();
+            let stdout = ok(&psoc(&a, t)).replace(out, "OUT").replace(dir, "DIR");
+            let files = if t.join(out).exists() {
+                tree(&t.join(out))
+                    .into_iter()
+                    .map(|(k, v)| (k, String::from_utf8_lossy(&v).replace(dir, "DIR")))
+                    .collect()
+            } else {
+                BTreeMap::new()
+            };
+            outs.push((stdout, files));
+        }
+        assert!(
+            args[1] == "status" || !outs[0].1.is_empty(),
+            "{args:?} wrote nothing"
+        );
+        assert_eq!(outs[0].0, outs[1].0, "{args:?}: stdout");
+        assert_eq!(
+            outs[0].1.keys().collect::<Vec<_>>(),
+            outs[1].1.keys().collect::<Vec<_>>(),
+            "{args:?}"
+        );
+        for (k, v) in &outs[0].1 {
+            assert!(
+                *v == outs[1].1[k],
+                "{args:?}: {k} differs between the pack and the folders"
+            );
+        }
+    }
+
+    // a packed grid is not run, planned or scheduled
+    bad(
+        &psoc(&["sweep", "run", "grid-packed", "--plain"], t),
+        &["packed", "psoc sweep unpack"],
+    );
+    bad(
+        &psoc(&["sweep", "slurm", "grid-packed"], t),
+        &["packed", "psoc sweep unpack"],
+    );
+    bad(
+        &psoc(&["sweep", "plan", "grid.json", "--out", "grid-packed"], t),
+        &["packed", "psoc sweep unpack"],
+    );
+    bad(&psoc(&["sweep", "pack", "grid-packed"], t), &["packed already"]);
+
+    let s = ok(&psoc(&["sweep", "unpack", "grid-packed"], t));
+    assert!(s.contains("unpacked"), "{s}");
+    let after = tree(&t.join("grid-packed"));
+    assert_eq!(
+        after.keys().collect::<Vec<_>>(),
+        before.keys().collect::<Vec<_>>()
+    );
+    for (k, v) in &before {
+        assert!(after[k] == *v, "{k} differs after the round trip");
+    }
+    // and the grid runs on: the pending run finishes
+    ok(&psoc(&["sweep", "run", "grid-packed", "--plain"], t));
+    assert!(t.join("grid-packed/runs/0003/done.json").exists());
+}
+
+#[test]
+fn a_pack_that_lies_is_refused_whole() {
+    let d = tempfile::tempdir().unwrap();
+    let t = d.path();
+    std::fs::create_dir_all(t.join("g")).unwrap();
+    let write = |payload: &str| {
+        let z = zstd::encode_all(payload.as_bytes(), 3).unwrap();
+        std::fs::write(t.join("g/pack.zst"), z).unwrap();
+    };
+    let body = "{}sweep";
+    for (files, needle) in [
+        (
+            r#"[{"path":"runs.csv","bytes":2},{"path":"../escape.json","bytes":5}]"#,
+            "files[1].path",
+        ),
+        (
+            r#"[{"path":"runs.csv","bytes":2},{"path":"/tmp/x/sweep.json","bytes":5}]"#,
+            "files[1].path",
+        ),
+        (
+            r#"[{"path":"runs.csv","bytes":2},{"path":"runs/0/../../x","bytes":5}]"#,
+            "files[1].path",
+        ),
+        (
+            r#"[{"path":"runs.csv","bytes":2},{"path":"sweep.json","bytes":5000000000}]"#,
+            "files[].bytes",
+        ),
+        (
+            r#"[{"path":"runs.csv","bytes":2},{"path":"runs/0/progress.csv","rows":1000000000,"columns":[0]}]"#,
+            "do not account",
+        ),
+    ] {
+        write(&format!(
+            "psoc-pack/1\n{{\"format\":\"psoc-pack/1\",\"name\":\"g\",\"columns\":[\"Epoch\"],\"files\":{files}}}\n{body}"
+        ));
+        bad(&psoc(&["sweep", "unpack", "g"], t), &["g/pack.zst", needle]);
+        let left: Vec<String> = tree(&t.join("g")).into_keys().collect();
+        assert_eq!(left, vec!["pack.zst".to_string()], "{needle}: partial output");
+        assert!(!t.join("escape.json").exists());
+    }
+    std::fs::write(t.join("g/pack.zst"), b"not zstd at all").unwrap();
+    bad(&psoc(&["sweep", "unpack", "g"], t), &["g/pack.zst", "zstd"]);
+    std::fs::write(
+        t.join("g/pack.zst"),
+        zstd::encode_all(&b"PK\x03\x04"[..], 3).unwrap(),
+    )
+    .unwrap();
+    bad(
+        &psoc(&["sweep", "unpack", "g"], t),
+        &["g/pack.zst", "not a psoc-pack/1 pack"],
+    );
+    assert_eq!(tree(&t.join("g")).len(), 1);
+}
