@@ -22,6 +22,11 @@ cd "$(dirname "$0")/.."
 
 PSOC=${PSOC:-target/release/psoc}
 RUNS=docs/experiments/runs/tolerance-ddpg
+# The grid is committed packed (docs/sweeps.md, "The results store"); psoc explore reads a run's
+# policy.json from its folder, so the folders come back first (`psoc sweep pack $RUNS` after).
+if [ -f "$RUNS/pack.zst" ]; then
+    "$PSOC" sweep unpack "$RUNS"
+fi
 OUT=${OUT:-$RUNS/exploration}
 STEPS=${STEPS:-50000}
 PERMUTATIONS=${PERMUTATIONS:-1999}

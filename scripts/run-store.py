@@ -8,6 +8,8 @@ Of the two large per-run files no report reads:
   * policy.json (the trained actor, ~32 kB a run) is kept for one run per setting, the one with
     the smallest seed, plus the runs named in KEEP (inputs of a committed study).
 Both are ignored by .gitignore, so a new run adds neither; a kept policy is added with `git add -f`.
+Packed grids (DIR/pack.zst, `psoc sweep pack`) hold their kept files inside the pack and are
+skipped here: run this before packing a grid.
 Any dropped file is re-made bit for bit by running its run again:
     psoc train --config RUN/config.json --out NEW      (about 30 s a DDPG run, 1-2 min a TRPO run)
 
