@@ -201,6 +201,16 @@ pub enum Cmd {
     },
     /// Give a packed grid's folders back byte for byte from DIR/pack.zst, and remove the pack.
     Unpack { dir: PathBuf },
+    /// Remake the generated blocks of a results document (docs/RESULTS.md, POWER.md,
+    /// CODESIGN.md) from the reports of the committed grids, or check them (exit 3 on a drift).
+    Doc {
+        /// Rewrite this document's generated blocks in place (repeatable).
+        #[arg(long, value_name = "FILE")]
+        update_doc: Vec<PathBuf>,
+        /// Fail when a generated block of this document differs from its grid's report (repeatable).
+        #[arg(long, value_name = "FILE")]
+        check_doc: Vec<PathBuf>,
+    },
 }
 
 /// The candidate protocols of `sweep pilot` when none is given.
@@ -712,6 +722,41 @@ pub fn run(a: &Args) -> Result<()> {
                     format!("; left in the run folders: {}", left.join(", "))
                 }
             );
+            Ok(())
+        }
+        Cmd::Doc {
+            update_doc,
+            check_doc,
+        } => {
+            use crate::sweep::docblocks;
+            let exe =
+                std::env::current_exe().map_err(|e| Error::internal(format!("the psoc binary: {e}")))?;
+            let root =
+                std::env::current_dir().map_err(|e| Error::internal(format!("the current folder: {e}")))?;
+            if update_doc.is_empty() && check_doc.is_empty() {
+                return Err(Error::bad_input("give --update-doc FILE or --check-doc FILE"));
+            }
+            for (doc, update) in update_doc
+                .iter()
+                .map(|d| (d, true))
+                .chain(check_doc.iter().map(|d| (d, false)))
+            {
+                let old = std::fs::read_to_string(doc).map_err(|e| Error::io_read(doc, e))?;
+                let origin = doc.display().to_string();
+                let new = docblocks::splice(&old, &origin, &exe, &root)?;
+                if update {
+                    if new != old {
+                        crate::report::write_atomic(doc, new.as_bytes())?;
+                    }
+                    eprintln!(
+                        "{origin}: generated blocks {}",
+                        if new == old { "unchanged" } else { "rewritten" }
+                    );
+                } else {
+                    docblocks::check(&old, &new, &origin)?;
+                    eprintln!("{origin}: generated blocks up to date");
+                }
+            }
             Ok(())
         }
         Cmd::Unpack { dir } => {

@@ -17,6 +17,8 @@
 //! * [`decide`]: a design grid's looks, recorded in decisions.json, and its verdict words;
 //! * [`overlap`]: the difference of two arms paired on their shared seeds;
 //! * [`design_report`]: the report by family, with its dose-response and pooled summaries;
+//! * [`docblocks`]: the generated blocks of the results documents, made by the reports of the
+//!   committed grids (`psoc sweep doc --check-doc`);
 //! * [`design_power`]: a design's seeds planned on a pilot, Holm against Dunnett;
 //! * [`meta`]: the dose-response line and the random-effects pool over a non-ideality's levels;
 //! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
@@ -30,7 +32,7 @@
 //!   bootstrap intervals, TOST, and each comparison's verdict;
 //! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level (studies 2, 4).
 //!
-//! Offers the CLI `psoc sweep plan|run|status|slurm|report|pack|unpack`, and the report code behind
+//! Offers the CLI `psoc sweep plan|run|status|slurm|report|pack|unpack|doc`, and the report code behind
 //! `psoc train --compare`. Depends on `train` for the runs themselves, on `epp` for the actor
 //! workload's Γ and on `quality` for the battery.
 
@@ -38,6 +40,7 @@ pub mod decide;
 pub mod design;
 pub mod design_power;
 pub mod design_report;
+pub mod docblocks;
 pub mod exec;
 pub mod grid;
 pub mod lock;

@@ -166,7 +166,8 @@ fn read_json(p: &Path) -> Result<Value> {
 
 /// Make `dir` absolute and move into the folder the plan's relative paths (`hw:FILE`,
 /// `trace:FILE`, `hw`) were checked against, as every command on a planned sweep must before
-/// it reads or runs the plan. Returns the absolute sweep folder.
+/// it reads or runs the plan; when that folder does not exist (a committed grid in a clone
+/// elsewhere), the current folder stands for it. Returns the absolute sweep folder.
 pub fn enter(dir: &Path) -> Result<PathBuf> {
     let abs = std::fs::canonicalize(dir).map_err(|e| Error::io_read(dir, e))?;
     let sj = abs.join("sweep.json");
@@ -181,7 +182,11 @@ pub fn enter(dir: &Path) -> Result<PathBuf> {
     let base = doc["base_dir"]
         .as_str()
         .ok_or_else(|| Error::bad_input(format!("{}: field `base_dir` is missing", sj.display())))?;
-    std::env::set_current_dir(base).map_err(|e| Error::io_read(Path::new(base), e))?;
+    // A committed grid read from a clone elsewhere: its recorded folder is not there, and the
+    // clone's root (where the command is started) stands for it.
+    if Path::new(base).is_dir() {
+        std::env::set_current_dir(base).map_err(|e| Error::io_read(Path::new(base), e))?;
+    }
     Ok(abs)
 }
 

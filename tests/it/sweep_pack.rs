@@ -239,3 +239,37 @@ fn a_pack_that_lies_is_refused_whole() {
     );
     assert_eq!(tree(&t.join("g")).len(), 1);
 }
+
+/// The tables RESULTS.md, CODESIGN.md and POWER.md quote from the committed grids are generated
+/// blocks: each equals what its report makes now from the packed grid, and a drifted number fails.
+#[test]
+fn the_results_documents_match_their_packed_grids() {
+    let root = Path::new(crate::common::ROOT);
+    let o = psoc(
+        &[
+            "sweep",
+            "doc",
+            "--check-doc",
+            "docs/RESULTS.md",
+            "--check-doc",
+            "docs/CODESIGN.md",
+            "--check-doc",
+            "docs/POWER.md",
+        ],
+        root,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = tempfile::tempdir().unwrap();
+    let doc = std::fs::read_to_string(root.join("docs/CODESIGN.md")).unwrap();
+    let from = "| 195.0 [178.7, 211.3] | control |";
+    assert!(doc.contains(from));
+    let drifted = d.path().join("drifted.md");
+    std::fs::write(
+        &drifted,
+        doc.replacen(from, "| 195.1 [178.7, 211.3] | control |", 1),
+    )
+    .unwrap();
+    let o = psoc(&["sweep", "doc", "--check-doc", drifted.to_str().unwrap()], root);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--update-doc"));
+}
