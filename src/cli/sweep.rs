@@ -194,7 +194,7 @@ pub enum Cmd {
         /// Which policy.json files to keep: all (every one in the folders) or first (per setting
         /// the finished run with the smallest seed, the store's rule).
         #[arg(long, value_enum, default_value = "all")]
-        policies: crate::sweep::store::Policies,
+        policies: crate::sweep::pack::Policies,
         /// Leave the packed files in their folders.
         #[arg(long)]
         keep_folders: bool,
@@ -701,7 +701,7 @@ pub fn run(a: &Args) -> Result<()> {
         } => {
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let o = crate::sweep::store::pack(&p, *policies, *keep_folders)?;
+            let o = crate::sweep::pack::pack(&p, *policies, *keep_folders)?;
             let left: Vec<String> = o.left.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
             println!(
                 "{}: packed {} files of {} runs ({} bytes) into {} ({} bytes){}{}",

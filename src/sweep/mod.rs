@@ -7,6 +7,7 @@
 //! * [`lock`]: one runner per run, and dead owners' locks broken;
 //! * [`exec`]: running the unfinished runs and reading each run's state;
 //! * [`state`]: what the files of a run folder say: pending, running, done, failed;
+//! * [`pack`]: a planned grid's folders packed into its pack, checked, and removed;
 //! * [`store`]: a finished grid packed into one file, and the loading layer that reads a
 //!   grid's files from its folders or its pack;
 //! * [`slurm`]: the job-array script and its submission;
@@ -48,6 +49,7 @@ pub mod looks;
 pub mod meta;
 pub mod metric;
 pub mod overlap;
+pub mod pack;
 pub mod pareto;
 pub mod pilot;
 pub mod plan;
