@@ -186,6 +186,31 @@ pub enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Pack a grid into DIR/pack.zst (psoc-pack/1): sweep.json, runs.csv, looks and every run's
+    /// config.json, progress.csv, done.json, variant.json, policy.json; report, power and pilot
+    /// read it as they read folders. The packed files are removed unless --keep-folders.
+    Pack {
+        dir: PathBuf,
+        /// Which policy.json files to keep: all (every one in the folders) or first (per setting
+        /// the finished run with the smallest seed, the store's rule).
+        #[arg(long, value_enum, default_value = "all")]
+        policies: crate::sweep::pack::Policies,
+        /// Leave the packed files in their folders.
+        #[arg(long)]
+        keep_folders: bool,
+    },
+    /// Give a packed grid's folders back byte for byte from DIR/pack.zst, and remove the pack.
+    Unpack { dir: PathBuf },
+    /// Remake the generated blocks of a results document (docs/RESULTS.md, POWER.md,
+    /// CODESIGN.md) from the reports of the committed grids, or check them (exit 3 on a drift).
+    Doc {
+        /// Rewrite this document's generated blocks in place (repeatable).
+        #[arg(long, value_name = "FILE")]
+        update_doc: Vec<PathBuf>,
+        /// Fail when a generated block of this document differs from its grid's report (repeatable).
+        #[arg(long, value_name = "FILE")]
+        check_doc: Vec<PathBuf>,
+    },
 }
 
 /// The candidate protocols of `sweep pilot` when none is given.
@@ -667,6 +692,80 @@ pub fn run(a: &Args) -> Result<()> {
                 crate::report::write_atomic(&o.join("pilot.csv"), r.csv().as_bytes())?;
                 crate::report::write_json(&o.join("pilot.json"), &r)?;
             }
+            Ok(())
+        }
+        Cmd::Pack {
+            dir,
+            policies,
+            keep_folders,
+        } => {
+            let abs = plan::enter(dir)?;
+            let p = plan::load(&abs)?;
+            let o = crate::sweep::pack::pack(&p, *policies, *keep_folders)?;
+            let left: Vec<String> = o.left.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
+            println!(
+                "{}: packed {} files of {} runs ({} bytes) into {} ({} bytes){}{}",
+                dir.display(),
+                o.files,
+                o.runs,
+                o.bytes_in,
+                crate::sweep::store::PACK_FILE,
+                o.bytes_out,
+                if *keep_folders {
+                    "; the folders are kept"
+                } else {
+                    "; the packed files are removed"
+                },
+                if left.is_empty() {
+                    String::new()
+                } else {
+                    format!("; left in the run folders: {}", left.join(", "))
+                }
+            );
+            Ok(())
+        }
+        Cmd::Doc {
+            update_doc,
+            check_doc,
+        } => {
+            use crate::study::docblocks;
+            let exe =
+                std::env::current_exe().map_err(|e| Error::internal(format!("the psoc binary: {e}")))?;
+            let root =
+                std::env::current_dir().map_err(|e| Error::internal(format!("the current folder: {e}")))?;
+            if update_doc.is_empty() && check_doc.is_empty() {
+                return Err(Error::bad_input("give --update-doc FILE or --check-doc FILE"));
+            }
+            for (doc, update) in update_doc
+                .iter()
+                .map(|d| (d, true))
+                .chain(check_doc.iter().map(|d| (d, false)))
+            {
+                let old = std::fs::read_to_string(doc).map_err(|e| Error::io_read(doc, e))?;
+                let origin = doc.display().to_string();
+                let new = docblocks::splice(&old, &origin, &exe, &root)?;
+                if update {
+                    if new != old {
+                        crate::report::write_atomic(doc, new.as_bytes())?;
+                    }
+                    eprintln!(
+                        "{origin}: generated blocks {}",
+                        if new == old { "unchanged" } else { "rewritten" }
+                    );
+                } else {
+                    docblocks::check(&old, &new, &origin)?;
+                    eprintln!("{origin}: generated blocks up to date");
+                }
+            }
+            Ok(())
+        }
+        Cmd::Unpack { dir } => {
+            let n = crate::sweep::store::unpack(dir)?;
+            println!(
+                "{}: unpacked {n} files; {} removed",
+                dir.display(),
+                crate::sweep::store::PACK_FILE
+            );
             Ok(())
         }
     }

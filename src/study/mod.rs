@@ -13,7 +13,9 @@
 //! * [`pilot`]: candidate evaluation protocols and metrics replayed on finished grids;
 //! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
 //! * [`pareto`]: the reward–energy front of a report's settings (the actor workload's Γ);
-//! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level.
+//! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level;
+//! * [`docblocks`]: the generated blocks of the results documents, made by the reports of the
+//!   committed grids (`psoc sweep doc --check-doc`).
 //!
 //! Offers the CLI and `demo` the report, the decisions and the co-design studies. Depends on
 //! `sweep` for the planned folders and their looks, on `stats` for every number it infers, on
@@ -22,6 +24,7 @@
 
 pub mod design_power;
 pub mod design_report;
+pub mod docblocks;
 pub mod output;
 pub mod pareto;
 pub mod pilot;

@@ -8,13 +8,16 @@
 //! * [`lock`]: one runner per run, and dead owners' locks broken;
 //! * [`exec`]: running the unfinished runs and reading each run's state;
 //! * [`state`]: what the files of a run folder say: pending, running, done, failed;
+//! * [`pack`]: a planned grid's folders packed into its pack, checked, and removed;
+//! * [`store`]: a finished grid packed into one file, and the loading layer that reads a
+//!   grid's files from its folders or its pack;
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`metric`]: what one run scores: final, area under the curve, from its evaluated epochs;
 //! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
 //! * [`design`]: a grid's design: families of comparisons, their tests, pairing, allocation;
 //! * [`decide`]: a design grid's looks, recorded in decisions.json, and its verdict words.
 //!
-//! Offers the CLI `psoc sweep plan|run|status|slurm`, and to the studies (`crate::study`) the
+//! Offers the CLI `psoc sweep plan|run|status|slurm|pack|unpack`, and to the studies (`crate::study`) the
 //! planned folder, each run's state and score, and the looks' records. Depends on `train` for
 //! the runs themselves and on `stats` for the looks' tests and boundaries.
 
@@ -25,7 +28,9 @@ pub mod grid;
 pub mod lock;
 pub mod looks;
 pub mod metric;
+pub mod pack;
 pub mod plan;
 pub mod seeds;
 pub mod slurm;
 pub mod state;
+pub mod store;

@@ -83,6 +83,7 @@ pub enum Planned {
 
 /// Plan the grid file `grid_path` into `dir`.
 pub fn plan(grid_path: &Path, dir: &Path) -> Result<Planned> {
+    super::store::refuse_packed(dir, "plan a grid into")?;
     let bytes = std::fs::read(grid_path).map_err(|e| Error::io_read(grid_path, e))?;
     let text = String::from_utf8(bytes.clone())
         .map_err(|_| Error::bad_input(format!("{}: not UTF-8 text", grid_path.display())))?;
@@ -159,17 +160,18 @@ fn runs_csv(g: &grid::Grid, runs: &[PlannedRun], n: usize) -> Result<Vec<u8>> {
 }
 
 fn read_json(p: &Path) -> Result<Value> {
-    let t = std::fs::read_to_string(p).map_err(|e| Error::io_read(p, e))?;
+    let t = super::store::read_to_string(p)?;
     serde_json::from_str(&t).map_err(|e| Error::bad_input(format!("{}: not valid JSON: {e}", p.display())))
 }
 
 /// Make `dir` absolute and move into the folder the plan's relative paths (`hw:FILE`,
 /// `trace:FILE`, `hw`) were checked against, as every command on a planned sweep must before
-/// it reads or runs the plan. Returns the absolute sweep folder.
+/// it reads or runs the plan; when that folder does not exist (a committed grid in a clone
+/// elsewhere), the current folder stands for it. Returns the absolute sweep folder.
 pub fn enter(dir: &Path) -> Result<PathBuf> {
     let abs = std::fs::canonicalize(dir).map_err(|e| Error::io_read(dir, e))?;
     let sj = abs.join("sweep.json");
-    if !sj.exists() {
+    if !super::store::exists(&sj) {
         return Err(Error::bad_input(format!(
             "{}: holds no sweep.json; plan a grid into it first with `psoc sweep plan GRID.json --out {}`",
             dir.display(),
@@ -180,7 +182,11 @@ pub fn enter(dir: &Path) -> Result<PathBuf> {
     let base = doc["base_dir"]
         .as_str()
         .ok_or_else(|| Error::bad_input(format!("{}: field `base_dir` is missing", sj.display())))?;
-    std::env::set_current_dir(base).map_err(|e| Error::io_read(Path::new(base), e))?;
+    // A committed grid read from a clone elsewhere: its recorded folder is not there, and the
+    // clone's root (where the command is started) stands for it.
+    if Path::new(base).is_dir() {
+        std::env::set_current_dir(base).map_err(|e| Error::io_read(Path::new(base), e))?;
+    }
     Ok(abs)
 }
 
@@ -214,8 +220,8 @@ pub fn load(dir: &Path) -> Result<Plan> {
         .map(|v| v.as_str().map(String::from).ok_or_else(|| bad("axes")))
         .collect::<Result<_>>()?;
     let rc = dir.join("runs.csv");
-    let file = std::fs::File::open(&rc).map_err(|e| Error::io_read(&rc, e))?;
-    let mut r = csv::ReaderBuilder::new().from_reader(file);
+    let file = super::store::read(&rc)?;
+    let mut r = csv::ReaderBuilder::new().from_reader(file.as_slice());
     let csv_err = |e: csv::Error| Error::bad_input(format!("{}: {e}", rc.display()));
     let header: Vec<String> = r.headers().map_err(csv_err)?.iter().map(String::from).collect();
     let mut want = vec!["index".to_string(), "folder".to_string()];
@@ -258,7 +264,7 @@ pub fn load(dir: &Path) -> Result<Plan> {
             })
             .collect();
         let cp = dir.join(&folder).join("config.json");
-        let text = std::fs::read_to_string(&cp).map_err(|e| Error::io_read(&cp, e))?;
+        let text = super::store::read_to_string(&cp)?;
         let config = TrainConfig::resolve(Some((&text, &cp.display().to_string())), &[])?;
         runs.push(Run {
             index: i,
