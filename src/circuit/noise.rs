@@ -73,10 +73,20 @@ impl HeldNoise {
         self.sample_time_s(self.values_v.len().saturating_sub(1))
     }
 
+    /// How long the waveform's last value is held, s: two hold intervals past the last
+    /// sample, beyond the end of any bench that reads it ([`super::netlist::Bench::stop_s`]
+    /// stops one interval after it).
+    pub fn held_until_s(&self) -> f64 {
+        self.end_s() + 2.0 * self.hold_s
+    }
+
     /// The corners of the waveform, (time s, value V), from (0, 0): each change a ramp from
-    /// the previous value at its start to the new one at its end.
+    /// the previous value at its start to the new one at its end, and a last corner that holds
+    /// the last value until [`HeldNoise::held_until_s`]. Without it the source had no data
+    /// after the last ramp: the last sample read whatever ngspice made of the time past its
+    /// file (it differed with unrelated model files), and some transients gave up there.
     pub fn points(&self) -> Vec<(f64, f64)> {
-        let mut pts = Vec::with_capacity(2 * self.values_v.len() + 1);
+        let mut pts = Vec::with_capacity(2 * self.values_v.len() + 2);
         pts.push((0.0, 0.0));
         let mut prev = 0.0;
         for (k, &v) in self.values_v.iter().enumerate() {
@@ -84,6 +94,9 @@ impl HeldNoise {
             pts.push((t, prev));
             pts.push((t + self.ramp_s, v));
             prev = v;
+        }
+        if !self.values_v.is_empty() {
+            pts.push((self.held_until_s(), prev));
         }
         pts
     }
@@ -150,7 +163,7 @@ mod tests {
                 (it.next().unwrap(), it.next().unwrap())
             })
             .collect();
-        assert_eq!(lines.len(), 11);
+        assert_eq!(lines.len(), 12);
         assert_eq!(lines[0], (0.0, 0.0));
         for k in 0..5 {
             let (t0, v0) = lines[2 * k + 1];
@@ -161,12 +174,15 @@ mod tests {
             assert!(t0 > 4e-7 + k as f64 * 1e-7 && t1 < n.sample_time_s(k) - 0.9e-7);
         }
         assert!((n.end_s() - 9e-7).abs() < 1e-18);
+        // The last value is held past the last sample and past the end of the bench.
+        assert_eq!(lines[11], (n.held_until_s(), n.values_v[4]));
+        assert!(n.held_until_s() > n.end_s() + n.hold_s);
         let pwl = n.pwl_text();
         assert!(pwl.starts_with("PWL(0e0 0e0 ") && pwl.ends_with(')'));
         assert_eq!(
             pwl.matches("\n+ ").count(),
             1,
-            "11 corners: one continuation line"
+            "12 corners: one continuation line"
         );
         let nums: Vec<f64> = pwl
             .trim_start_matches("PWL(")
