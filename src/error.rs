@@ -66,6 +66,14 @@ impl Error {
         ))
     }
 
+    /// A value of the setting `field` that is not valid, with what is: "field `keep`: value `x`
+    /// is not valid; valid: a number in (0, 1]".
+    pub fn field(field: &str, value: impl fmt::Display, valid: &str) -> Self {
+        Error::bad_input(format!(
+            "field `{field}`: value `{value}` is not valid; valid: {valid}"
+        ))
+    }
+
     /// The same error, as the architecture's refusal of a probability asked of it: bad input
     /// becomes [`ErrorKind::Unservable`] (same exit code, same message); other kinds stay.
     pub fn into_unservable(mut self) -> Self {

@@ -13,7 +13,8 @@ use numpy::{
     PyUntypedArrayMethods, dtype,
 };
 use psoc::hw::HwModel;
-use psoc::mask::open::{self, SourceSpec};
+use psoc::hw::KeepP;
+use psoc::mask::open::{self, OpenSpec, SourceSpec};
 use psoc::mask::source::{self as msrc, MaskBits, MaskSource};
 use psoc::{Error, ErrorKind};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -194,8 +195,8 @@ fn type_name(o: &Bound<'_, PyAny>) -> String {
 
 // ───────────────────────────── mask sources ─────────────────────────────
 
-/// The library's description of a source (`mask::open::SourceSpec`) from the arguments the
-/// command line's source flags also take.
+/// The library's description of a source and its options (`mask::open::OpenSpec`) from the
+/// arguments the command line's source flags also take.
 fn spec_of(
     spec: &str,
     keep: Option<f64>,
@@ -203,18 +204,13 @@ fn spec_of(
     lanes: Option<i128>,
     precision_bits: i128,
     wrap: bool,
-) -> PyResult<SourceSpec> {
-    let mut s = SourceSpec::from_description(spec).map_err(py_err)?;
-    s.keep = keep;
+) -> PyResult<OpenSpec> {
+    let source = spec.parse::<SourceSpec>().and_then(|s| s.with_wrap(wrap)).map_err(py_err)?;
+    let mut s = OpenSpec::new(source);
+    s.keep = keep.map(KeepP::new).transpose().map_err(py_err)?;
     s.seed = seed_of(seed)?;
     s.lanes = lanes_of(lanes)?;
     s.precision_bits = count("precision_bits", precision_bits, u64::from(u32::MAX))? as u32;
-    if wrap && s.replay.is_none() {
-        return Err(py_err(Error::bad_input(format!(
-            "wrap: only a trace source (trace:FILE) can start over; `{spec}` is not one"
-        ))));
-    }
-    s.wrap = wrap;
     Ok(s)
 }
 

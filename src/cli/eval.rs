@@ -23,7 +23,7 @@ pub struct Args {
     pub seed: u64,
     /// Dropout on at this keep p (0, 1], at the run's positions, masks from the run's source.
     #[arg(long, value_name = "P")]
-    pub keep: Option<f64>,
+    pub keep: Option<crate::hw::KeepP>,
     /// Output folder. Default RUN_DIR/eval.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

@@ -18,7 +18,7 @@ pub struct Args {
     /// A mask source as `psoc train --masks` takes it: `ideal` (an independent second ideal
     /// stream), `hw:FILE`, `trace:FILE`. Repeat for several; each is compared with ideal masks.
     #[arg(long = "masks", value_name = "SPEC", required = true)]
-    pub masks: Vec<String>,
+    pub masks: Vec<crate::mask::SourceSpec>,
     /// Steps N of the clean policy's state path, [100, 1000000].
     #[arg(long, default_value_t = DEFAULT_STEPS)]
     pub steps: usize,
@@ -29,8 +29,8 @@ pub struct Args {
     #[arg(long, default_value_t = DEFAULT_PERMUTATIONS)]
     pub permutations: usize,
     /// Family-wise level of each family of tests (Holm), (0, 0.5].
-    #[arg(long, default_value_t = DEFAULT_ALPHA)]
-    pub alpha: f64,
+    #[arg(long, default_value_t = crate::quality::Alpha::constant(DEFAULT_ALPHA))]
+    pub alpha: crate::quality::Alpha,
     /// Folder for explore.md, explore.csv, explore.json [default: RUN_DIR/exploration].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -44,7 +44,7 @@ pub fn run(a: &Args) -> Result<()> {
         steps: a.steps,
         seed: a.seed,
         permutations: a.permutations,
-        alpha: a.alpha,
+        alpha: a.alpha.get(),
     };
     let t0 = Instant::now();
     let quiet = a.quiet;

@@ -3,9 +3,10 @@
 //! many seeds, and the bits it needs to detect a source.
 
 use crate::error::{Error, ErrorKind, Result};
-use crate::mask::SourceSpec;
+use crate::hw::KeepP;
 use crate::mask::dump::{DumpFormat, dump};
 use crate::mask::open::{check_bits, open_source};
+use crate::mask::{OpenSpec, SourceSpec};
 use crate::quality;
 use clap::{Args as ClapArgs, Subcommand};
 use std::path::{Path, PathBuf};
@@ -41,7 +42,7 @@ pub struct SourceArgs {
     /// Keep probability. Required with --ideal, range (0, 1]; with --hw defaults to the file's
     /// own operating point (PCMOS: (0.5, 1) and within vdd_max_v).
     #[arg(long, value_name = "P")]
-    pub keep: Option<f64>,
+    pub keep: Option<KeepP>,
     /// Lanes the ideal stream is laid out in (bit t·L + i = lane i at cycle t). Default 1;
     /// with --hw the architecture's lane count is used.
     #[arg(long, value_name = "L")]
@@ -56,23 +57,33 @@ pub struct SourceArgs {
 
 impl SourceArgs {
     /// The source these flags name, as the library takes it.
-    pub fn spec(&self) -> SourceSpec {
-        SourceSpec {
-            hw: self.hw.clone(),
-            ideal: self.ideal,
-            replay: self.replay.clone(),
-            wrap: self.wrap,
+    pub fn spec(&self) -> Result<OpenSpec> {
+        let source = match (&self.hw, self.ideal, &self.replay) {
+            (Some(f), _, _) => SourceSpec::Hw(f.clone()),
+            (None, true, _) => SourceSpec::Ideal,
+            (None, false, Some(f)) => SourceSpec::Trace {
+                path: f.clone(),
+                wrap: self.wrap,
+            },
+            (None, false, None) => {
+                return Err(Error::bad_input(
+                    "no source: give --hw FILE, --ideal or --replay FILE (or, for analyze, a trace file)",
+                ));
+            }
+        };
+        Ok(OpenSpec {
             keep: self.keep,
             lanes: self.lanes,
             seed: self.seed,
             precision_bits: self.precision_bits,
-        }
+            ..OpenSpec::new(source)
+        })
     }
 }
 
 /// `psoc masks record`: the trace, and a line each for what was written and what it cost.
 fn record(a: &SourceArgs, bits: u64, output: &Path) -> Result<()> {
-    let s = crate::mask::open::record(&a.spec(), bits, output)?;
+    let s = crate::mask::open::record(&a.spec()?, bits, output)?;
     eprintln!(
         "{}: {bits} bits, {} lanes, keep p {}, seed {} ({})",
         output.display(),
@@ -126,8 +137,8 @@ pub enum MasksCmd {
         #[arg(long, value_name = "N")]
         bits: Option<u64>,
         /// Family-wise significance level (Holm over the tests that run), range (0, 0.5].
-        #[arg(long, value_name = "A", default_value_t = 0.01)]
-        alpha: f64,
+        #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
+        alpha: quality::Alpha,
         /// Adjusted p-values below W (and not below alpha) are WEAK. Default 5·alpha, range
         /// [alpha, 1].
         #[arg(long, value_name = "W")]
@@ -156,8 +167,8 @@ pub enum MasksCmd {
         /// Largest size, bits, range [1, 2^31]. Default 2^28.
         #[arg(long, value_name = "N", default_value_t = 1 << 28)]
         max_bits: u64,
-        #[arg(long, value_name = "A", default_value_t = 0.01)]
-        alpha: f64,
+        #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
+        alpha: quality::Alpha,
         #[arg(long)]
         json: bool,
     },
@@ -174,8 +185,8 @@ pub struct CalibrateArgs {
     /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^5] (every report is kept until the table is made).
     #[arg(long, value_name = "N", default_value_t = 1000)]
     pub streams: u64,
-    #[arg(long, value_name = "A", default_value_t = 0.01)]
-    pub alpha: f64,
+    #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
+    pub alpha: quality::Alpha,
     /// Threads (the table does not depend on it).
     #[arg(long, value_name = "J", default_value_t = 1)]
     pub jobs: usize,
@@ -200,7 +211,7 @@ pub fn run(args: &Args) -> Result<()> {
             alpha,
             weak,
             json,
-        } => analyze(file.as_deref(), source, *bits, *alpha, *weak, *json),
+        } => analyze(file.as_deref(), source, *bits, alpha.get(), *weak, *json),
         MasksCmd::Calibrate(args) => calibrate(args),
         MasksCmd::Power {
             source,
@@ -210,7 +221,7 @@ pub fn run(args: &Args) -> Result<()> {
             json,
             seeds,
             power: share,
-        } => power(source, *seeds, *share, *from_bits, *max_bits, *alpha, *json),
+        } => power(source, *seeds, *share, *from_bits, *max_bits, alpha.get(), *json),
     }
 }
 
@@ -223,9 +234,6 @@ pub fn analyze(
     weak: Option<f64>,
     json: bool,
 ) -> Result<()> {
-    if !(alpha > 0.0 && alpha <= 0.5) {
-        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
-    }
     let weak = weak.unwrap_or_else(|| quality::default_weak(alpha));
     if !(weak >= alpha && weak <= 1.0) {
         return Err(Error::out_of_range(
@@ -235,9 +243,9 @@ pub fn analyze(
         ));
     }
     let report = match file {
-        Some(path) => quality::analyze_trace(path, a.keep, alpha, weak)?,
+        Some(path) => quality::analyze_trace(path, a.keep.map(KeepP::get), alpha, weak)?,
         None => {
-            let mut s = open_source(&a.spec())?;
+            let mut s = open_source(&a.spec()?)?;
             let n = bits.unwrap_or(DEFAULT_ANALYZE_BITS);
             check_bits(n, s.lanes, quality::MAX_BITS, "analyze")?;
             let words = quality::bits::draw(s.source.as_mut(), n)?;
@@ -269,7 +277,7 @@ pub fn analyze(
 fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<quality::Report> {
     let mut a = a.clone();
     a.seed = seed;
-    let mut s = open_source(&a.spec())?;
+    let mut s = open_source(&a.spec()?)?;
     check_bits(bits, s.lanes, quality::MAX_BITS, "battery")?;
     let words = quality::bits::draw(s.source.as_mut(), bits)?;
     let src = format!("{} (seed {seed})", s.header.arch_name);
@@ -288,11 +296,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         out,
         pvalues,
     } = args;
-    let (bits, streams, alpha, jobs, json) = (*bits, *streams, *alpha, *jobs, *json);
+    let (bits, streams, alpha, jobs, json) = (*bits, *streams, alpha.get(), *jobs, *json);
     let (out, pvalues) = (out.as_deref(), pvalues.as_deref());
-    if !(alpha > 0.0 && alpha <= 0.5) {
-        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
-    }
     if !(1..=100_000).contains(&streams) {
         return Err(Error::out_of_range("--streams", streams, "[1, 100000]"));
     }
@@ -300,7 +305,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         return Err(Error::out_of_range("--jobs", jobs, "[1, 256]"));
     }
     // Fail on a bad source before starting threads.
-    let name = open_source(&a.spec())?.header.arch_name;
+    let name = open_source(&a.spec()?)?.header.arch_name;
     let first = a.seed;
     let reports =
         quality::calibration::run_streams(first, streams, jobs, |seed| battery_at(a, seed, bits, alpha))?;
@@ -360,9 +365,6 @@ pub fn power(
     alpha: f64,
     json: bool,
 ) -> Result<()> {
-    if !(alpha > 0.0 && alpha <= 0.5) {
-        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5]"));
-    }
     if !(1..=1000).contains(&seeds) {
         return Err(Error::out_of_range("--seeds", seeds, "[1, 1000]"));
     }
@@ -376,7 +378,7 @@ pub fn power(
             &format!("1 ≤ from ≤ max ≤ 2^31 = {}", quality::MAX_BITS),
         ));
     }
-    let s = open_source(&a.spec())?;
+    let s = open_source(&a.spec()?)?;
     let lanes = u64::from(s.lanes);
     let mut steps = Vec::new();
     let mut detected = None;

@@ -4,6 +4,8 @@
 use crate::error::{Error, Result};
 use crate::sweep::exec::{self, RunOptions};
 use crate::sweep::grid::value_text;
+use crate::sweep::metric::Metric;
+use crate::sweep::pilot::Protocol;
 use crate::sweep::plan::{self, Planned};
 use crate::sweep::report;
 use crate::sweep::slurm::{self, SlurmOptions};
@@ -120,7 +122,7 @@ pub enum Cmd {
         /// Decide the comparisons under this metric (final:K, auc, auc-half) with one look
         /// at all finished seeds; a grid with a `decision` uses its own. Needs --delta.
         #[arg(long, requires = "delta")]
-        metric: Option<String>,
+        metric: Option<Metric>,
         /// The equivalence margin ±δ in the metric's units (with --metric).
         #[arg(long, requires = "metric")]
         delta: Option<f64>,
@@ -139,10 +141,10 @@ pub enum Cmd {
         /// A candidate protocol: every=K,last=M,episodes=E (repeatable). Default: rllab's
         /// (every=1) and a set of cheaper ones.
         #[arg(long)]
-        protocol: Vec<String>,
+        protocol: Vec<Protocol>,
         /// A candidate metric: final:K, auc, auc-half (repeatable). Default all three, K = 10.
         #[arg(long)]
-        metric: Vec<String>,
+        metric: Vec<Metric>,
         /// The progress.csv column scored. Default AverageReturn.
         #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
         column: String,
@@ -162,7 +164,7 @@ pub enum Cmd {
         dir: PathBuf,
         /// The metric: final:K, auc, auc-half (default: the grid's decision metric).
         #[arg(long)]
-        metric: Option<String>,
+        metric: Option<Metric>,
         /// The margin δ in the metric's units (default: the grid's decision δ).
         #[arg(long)]
         delta: Option<f64>,
@@ -457,7 +459,7 @@ pub fn run(a: &Args) -> Result<()> {
                     }
                     Some(d.clone())
                 }
-                (None, Some(m), Some(dl)) => Some(crate::sweep::verdicts::adhoc_design(column, m, *dl)?),
+                (None, Some(m), Some(dl)) => Some(crate::sweep::verdicts::adhoc_design(column, *m, *dl)?),
                 _ => None,
             };
             if design.is_some() && control.is_empty() {
@@ -573,7 +575,7 @@ pub fn run(a: &Args) -> Result<()> {
                 ))
             };
             let metric = match (metric, d) {
-                (Some(m), _) => crate::sweep::metric::Metric::parse(m)?,
+                (Some(m), _) => *m,
                 (None, Some(d)) => d.metric,
                 (None, None) => return Err(missing("metric")),
             };
@@ -614,23 +616,19 @@ pub fn run(a: &Args) -> Result<()> {
             max_episode_steps,
             out,
         } => {
-            use crate::sweep::metric::Metric;
-            use crate::sweep::pilot::{self, Protocol, Source};
+            use crate::sweep::pilot::{self, Source};
             let protocols: Vec<Protocol> = if protocol.is_empty() {
                 DEFAULT_PROTOCOLS
                     .iter()
                     .map(|p| Protocol::parse(p))
                     .collect::<Result<_>>()?
             } else {
-                protocol
-                    .iter()
-                    .map(|p| Protocol::parse(p))
-                    .collect::<Result<_>>()?
+                protocol.clone()
             };
             let metrics: Vec<Metric> = if metric.is_empty() {
                 vec![Metric::Final(10), Metric::Auc, Metric::AucHalf]
             } else {
-                metric.iter().map(|m| Metric::parse(m)).collect::<Result<_>>()?
+                metric.clone()
             };
             let mut sources = Vec::new();
             for g in grids {

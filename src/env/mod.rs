@@ -23,7 +23,7 @@
 //! * [`hopper`], [`half_cheetah`] (feature `mujoco`): the Gymnasium v5 tasks, over the shared
 //!   MuJoCo core and its safe simulation wrapper [`sim`];
 //! * [`point_mass`], [`pendulum`]: small built-in tasks (no MuJoCo) for the learning tests;
-//! * [`registry`]: the tasks by name.
+//! * [`registry`]: the tasks by name; [`id`]: a task's name, checked once ([`EnvId`]).
 //!
 //! Offers the learners an environment by name. Depends only on the error type.
 
@@ -33,6 +33,7 @@ mod core;
 pub mod half_cheetah;
 #[cfg(feature = "mujoco")]
 pub mod hopper;
+pub mod id;
 pub mod pendulum;
 pub mod point_mass;
 pub mod registry;
@@ -44,5 +45,6 @@ pub mod task;
 pub use half_cheetah::{HalfCheetah, HalfCheetahParams};
 #[cfg(feature = "mujoco")]
 pub use hopper::{Hopper, HopperParams};
+pub use id::EnvId;
 pub use registry::{ENV_NAMES, TASKS, make, make_task};
 pub use task::{DEFAULT_MAX_EPISODE_STEPS, Env, Info, SimWarning, Step, check_action, rollout};

@@ -14,8 +14,10 @@
 //! default model, [`check_keep_p`] and [`check_keep_for`]. Depends only on [`crate::physics`]
 //! and the error type.
 
+pub mod keep;
 pub mod law;
 pub mod model;
 
+pub use keep::KeepP;
 pub use law::{LawModel, LawPoint, SwitchLaw};
 pub use model::*;

@@ -11,6 +11,9 @@
 //! position's units in order; a batch is samples row-major (as [`crate::mask::MaskSource::fill_batch`]).
 
 use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
 
 /// Where dropout acts and with what keep probability.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,41 +80,98 @@ fn valid_names(n_hidden: usize) -> String {
 }
 
 /// Parse a comma-separated list such as `input,hidden2` for a network with `n_hidden` hidden
-/// layers; the empty string or `none` gives no positions.
+/// layers; the empty string or `none` gives no positions. Increasing order.
 pub fn parse_positions(text: &str, n_hidden: usize) -> Result<Vec<usize>> {
-    let t = text.trim();
-    if t.is_empty() || t == "none" {
-        return Ok(Vec::new());
+    text.parse::<DropoutAt>()?.positions(n_hidden)
+}
+
+/// Where a run drops units, before the network's depth is known: `none` or a comma list of
+/// `input`, `hidden1`, `hidden2`, … (no position twice). Serialised as that list, in
+/// increasing order (`none` when empty).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct DropoutAt(Vec<usize>);
+
+impl DropoutAt {
+    /// No dropout.
+    pub const NONE: DropoutAt = DropoutAt(Vec::new());
+
+    /// No position?
+    pub fn is_none(&self) -> bool {
+        self.0.is_empty()
     }
-    let mut out = Vec::new();
-    for part in t.split(',') {
-        let name = part.trim();
-        let k = if name == "input" {
-            Some(0)
-        } else {
-            name.strip_prefix("hidden")
-                .and_then(|d| d.parse::<usize>().ok())
-                .filter(|&k| k >= 1)
-        };
-        match k {
-            Some(k) if k <= n_hidden => {
-                if out.contains(&k) {
-                    return Err(Error::bad_input(format!(
-                        "--dropout-at: position `{name}` is given twice"
-                    )));
-                }
-                out.push(k)
-            }
-            _ => {
-                return Err(Error::bad_input(format!(
-                    "--dropout-at: `{name}` is not a position of a network with {n_hidden} hidden layer(s); valid: {}",
-                    valid_names(n_hidden)
-                )));
-            }
+
+    /// The position indices for a network with `n_hidden` hidden layers, increasing; an error
+    /// naming the field `dropout_at` for a position the network does not have.
+    pub fn positions(&self, n_hidden: usize) -> Result<Vec<usize>> {
+        match self.0.iter().find(|&&k| k > n_hidden) {
+            Some(&k) => Err(Error::bad_input(format!(
+                "field `dropout_at`: `{}` is not a position of a network with {n_hidden} hidden layer(s); valid: {}",
+                position_name(k),
+                valid_names(n_hidden)
+            ))),
+            None => Ok(self.0.clone()),
         }
     }
-    out.sort_unstable();
-    Ok(out)
+}
+
+impl FromStr for DropoutAt {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<DropoutAt> {
+        let t = text.trim();
+        if t.is_empty() || t == "none" {
+            return Ok(DropoutAt::NONE);
+        }
+        let mut out = Vec::new();
+        for part in t.split(',') {
+            let name = part.trim();
+            let k = if name == "input" {
+                Some(0)
+            } else {
+                name.strip_prefix("hidden")
+                    .and_then(|d| d.parse::<usize>().ok())
+                    .filter(|&k| k >= 1)
+            };
+            match k {
+                Some(k) if out.contains(&k) => {
+                    return Err(Error::bad_input(format!(
+                        "field `dropout_at`: position `{name}` is given twice"
+                    )));
+                }
+                Some(k) => out.push(k),
+                None => {
+                    return Err(Error::bad_input(format!(
+                        "field `dropout_at`: `{name}` is not a position; valid: none, or a comma list of input, hidden1, hidden2, …"
+                    )));
+                }
+            }
+        }
+        out.sort_unstable();
+        Ok(DropoutAt(out))
+    }
+}
+
+impl TryFrom<String> for DropoutAt {
+    type Error = Error;
+    fn try_from(s: String) -> Result<DropoutAt> {
+        s.parse()
+    }
+}
+
+impl From<DropoutAt> for String {
+    fn from(d: DropoutAt) -> String {
+        d.to_string()
+    }
+}
+
+impl fmt::Display for DropoutAt {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return f.write_str("none");
+        }
+        let names: Vec<String> = self.0.iter().map(|&k| position_name(k)).collect();
+        f.write_str(&names.join(","))
+    }
 }
 
 #[cfg(test)]
@@ -132,6 +192,10 @@ mod tests {
         assert!(parse_positions("hidden0", 2).is_err());
         assert!(parse_positions("input,input", 2).is_err());
         assert!(parse_positions("visible", 2).is_err());
+        let d: DropoutAt = "hidden1, input".parse().unwrap();
+        assert_eq!(d.to_string(), "input,hidden1");
+        assert_eq!("none".parse::<DropoutAt>().unwrap().to_string(), "none");
+        assert_eq!(serde_json::to_string(&d).unwrap(), "\"input,hidden1\"");
     }
 
     #[test]

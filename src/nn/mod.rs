@@ -17,6 +17,6 @@ pub mod linalg;
 pub mod mlp;
 
 pub use adam::{Adam, clip_grad_norm};
-pub use dropout::{Dropout, parse_positions, position_name};
+pub use dropout::{Dropout, DropoutAt, parse_positions, position_name};
 pub use init::Init;
 pub use mlp::{Activation, Concat, LayerShape, LayerSpec, Masks, Mlp, MlpSpec, Tape};

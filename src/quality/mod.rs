@@ -16,6 +16,7 @@
 //! Depends on `rng` (the Bernoulli words behind the simulated nulls), `mask` (a source's bits,
 //! a trace's) and the error type: the battery judges bits, wherever they came from.
 
+pub mod alpha;
 pub mod battery;
 pub mod bits;
 pub mod calibration;
@@ -28,6 +29,7 @@ pub mod spectral;
 pub mod stats;
 pub mod verdict;
 
+pub use alpha::Alpha;
 pub use battery::{
     BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, STRUCTURE_TESTS, analyze, analyze_trace, analyze_with,
     default_weak,

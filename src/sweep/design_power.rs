@@ -38,7 +38,7 @@ fn match_key(cfg: &crate::train::TrainConfig) -> Result<String> {
         "host".into(),
         serde_json::to_value(cfg.host_kind()).map_err(|e| Error::internal(e.to_string()))?,
     );
-    if cfg.dropout_at == "none" || cfg.keep >= 1.0 {
+    if cfg.dropout_at.is_none() || cfg.keep.get() >= 1.0 {
         o.insert("dropout_at".into(), Value::from("none"));
         o.insert("keep".into(), Value::from(1.0));
     }

@@ -130,11 +130,11 @@ fn two(x: f64) -> String {
 /// with none or several.
 fn dose_of(plan: &Plan, lay: &Layout, s: usize) -> Option<(&'static str, f64)> {
     let r = &plan.runs[*lay.runs[s].first()?];
-    let crate::train::MaskSpec::Hw(path) = r.config.mask_spec() else {
+    let crate::mask::SourceSpec::Hw(path) = r.config.mask_spec() else {
         return None;
     };
     let m = crate::hw::HwModel::load(&path).ok()?;
-    let v = crate::chip::resolved::resolve(&m, Some(r.config.keep)).ok()?;
+    let v = crate::chip::resolved::resolve(&m, Some(r.config.keep.get())).ok()?;
     let p = v.pcmos?;
     let parts = [
         ("AR(1) ρ", if p.temporal_correlation { p.rho } else { 0.0 }),
@@ -206,10 +206,10 @@ pub fn report(plan: &Plan) -> Result<DesignReport> {
             };
             let hw_vs_ideal = matches!(
                 plan.runs[lay.runs[c.arm][0]].config.mask_spec(),
-                crate::train::MaskSpec::Hw(_)
+                crate::mask::SourceSpec::Hw(_)
             ) && matches!(
                 plan.runs[lay.runs[c.reference][0]].config.mask_spec(),
-                crate::train::MaskSpec::Ideal
+                crate::mask::SourceSpec::Ideal
             );
             if c.test == Test::Margin && !c.ordering && hw_vs_ideal && t.difference.se.is_finite() {
                 match any_control {

@@ -16,7 +16,8 @@
 
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
-use crate::train::{MaskSpec, TRAIN_ENVS, TrainConfig};
+use crate::mask::SourceSpec;
+use crate::train::{TRAIN_ENVS, TrainConfig};
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -291,12 +292,14 @@ impl Preflight {
                 TRAIN_ENVS.join(", ")
             )));
         }
-        let positions = crate::nn::parse_positions(&cfg.dropout_at, cfg.actor_hidden().len())
+        let positions = cfg
+            .dropout_at
+            .positions(cfg.actor_hidden().len())
             .map_err(|e| e.context("field `dropout_at`"))?;
         let spec = cfg.mask_spec();
         let file = match &spec {
-            MaskSpec::Hw(p) => Some(p.clone()),
-            MaskSpec::Trace(p) => {
+            SourceSpec::Hw(p) => Some(p.clone()),
+            SourceSpec::Trace { path: p, .. } => {
                 if !p.is_file() {
                     return Err(Error::bad_input(format!(
                         "field `masks`: trace file {} does not exist",
@@ -305,7 +308,7 @@ impl Preflight {
                 }
                 cfg.hw.clone()
             }
-            MaskSpec::Ideal => cfg.hw.clone(),
+            SourceSpec::Ideal => cfg.hw.clone(),
         };
         if let Some(f) = file {
             let m = self
@@ -313,8 +316,8 @@ impl Preflight {
                 .entry(f.clone())
                 .or_insert_with(|| HwModel::load(&f).map_err(|e| e.message));
             let m = m.as_ref().map_err(|e| Error::bad_input(e.clone()))?;
-            if matches!(spec, MaskSpec::Hw(_)) && !positions.is_empty() && cfg.keep < 1.0 {
-                crate::chip::resolve_keep_p(m, Some(cfg.keep)).map_err(|e| {
+            if matches!(spec, SourceSpec::Hw(_)) && !positions.is_empty() && cfg.keep.get() < 1.0 {
+                crate::chip::resolve_keep_p(m, Some(cfg.keep.get())).map_err(|e| {
                     e.context(format!(
                         "field `keep` {} with architecture `{}` ({})",
                         cfg.keep,
@@ -553,7 +556,7 @@ mod tests {
             r#", "exclude": [{"keep": 1, "seed": 2}]"#,
         ))
         .unwrap();
-        let got: Vec<(f64, u64)> = r.iter().map(|p| (p.config.keep, p.config.seed)).collect();
+        let got: Vec<(f64, u64)> = r.iter().map(|p| (p.config.keep.get(), p.config.seed)).collect();
         assert_eq!(got, vec![(0.5, 1), (0.5, 2), (0.8, 1), (0.8, 2), (1.0, 1)]);
         assert_eq!(r[4].index, 4);
     }
@@ -600,7 +603,7 @@ mod tests {
             "",
         ))
         .unwrap();
-        let got: Vec<(f64, u64)> = r.iter().map(|p| (p.config.keep, p.config.seed)).collect();
+        let got: Vec<(f64, u64)> = r.iter().map(|p| (p.config.keep.get(), p.config.seed)).collect();
         assert_eq!(got.len(), 12);
         assert_eq!(
             got[..6].iter().map(|x| x.1).collect::<Vec<_>>(),

@@ -96,6 +96,14 @@ impl fmt::Display for Metric {
     }
 }
 
+impl std::str::FromStr for Metric {
+    type Err = Error;
+    /// As [`Metric::parse`]; what the command line's `--metric` takes.
+    fn from_str(s: &str) -> Result<Metric> {
+        Metric::parse(s)
+    }
+}
+
 impl TryFrom<String> for Metric {
     type Error = String;
     fn try_from(s: String) -> std::result::Result<Metric, String> {

@@ -130,7 +130,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
             let w = ActorWorkload {
                 layers: rec.actor_layers()?,
                 dropout_at: rec.dropout_positions.clone(),
-                keep: rec.cfg.keep,
+                keep: rec.cfg.keep.get(),
                 forwards,
                 seed,
             };
@@ -144,10 +144,10 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
         points.push(Point {
             label: row.label.clone(),
             architecture: rec.model.name.clone(),
-            masks: rec.cfg.masks.clone(),
-            keep: rec.cfg.keep,
+            masks: rec.cfg.masks.to_string(),
+            keep: rec.cfg.keep.get(),
             keep_p,
-            dropout_at: rec.cfg.dropout_at.clone(),
+            dropout_at: rec.cfg.dropout_at.to_string(),
             final_return: row.final_value,
             acting_energy_per_epoch_j: row.acting_energy_per_epoch_j,
             mask_energy_per_epoch_j: row.mask_energy_per_epoch_j(),

@@ -106,6 +106,14 @@ impl Protocol {
 /// at least this many steps.
 const RLLAB_EVAL_STEPS: f64 = 10_000.0;
 
+impl std::str::FromStr for Protocol {
+    type Err = Error;
+    /// As [`Protocol::parse`]; what the command line's `--protocol` takes.
+    fn from_str(s: &str) -> Result<Protocol> {
+        Protocol::parse(s)
+    }
+}
+
 /// The factor f such that a protocol's smaller evaluation adds f·σ_j² to the variance of one
 /// evaluation's mean (σ_j the spread of its recorded episode returns; `trajs` the recorded
 /// episodes, `steps` their steps, where recorded). `episodes = k`: 1/k − 1/N_j. `steps = S`:

@@ -6,7 +6,8 @@
 use super::report::Setting;
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
-use crate::train::{MaskSpec, TrainConfig};
+use crate::mask::SourceSpec;
+use crate::train::TrainConfig;
 use std::path::Path;
 
 /// One setting's recorded configuration.
@@ -83,12 +84,12 @@ impl Recorded {
 
     /// Whether the runs' masks came from the architecture's coprocessor (`hw:` masks).
     pub fn hardware_masks(&self) -> bool {
-        matches!(self.cfg.mask_spec(), MaskSpec::Hw(_))
+        matches!(self.cfg.mask_spec(), SourceSpec::Hw(_))
     }
 
     /// Whether the actor drew mask bits at all.
     pub fn uses_masks(&self) -> bool {
-        !self.dropout_positions.is_empty() && self.cfg.keep < 1.0
+        !self.dropout_positions.is_empty() && self.cfg.keep.get() < 1.0
     }
 
     /// Widths of the acting network, input to output: the environment's observation and

@@ -88,8 +88,8 @@ impl Serialize for ScoreDict<'_> {
 pub fn scores(plan: &Plan, how: &Score) -> Result<Scores> {
     let mut tasks: Vec<String> = Vec::new();
     for r in &plan.runs {
-        if !tasks.contains(&r.config.env) {
-            tasks.push(r.config.env.clone());
+        if !tasks.iter().any(|t| r.config.env == *t) {
+            tasks.push(r.config.env.to_string());
         }
     }
     // Per setting: its label and, per seed in order of appearance, the score on each task.
@@ -118,7 +118,7 @@ pub fn scores(plan: &Plan, how: &Score) -> Result<Scores> {
         let seed = r.config.seed;
         let t = tasks
             .iter()
-            .position(|e| *e == r.config.env)
+            .position(|e| r.config.env == *e)
             .expect("listed above");
         let dir = plan.run_dir(r);
         let v = if state(&dir) == State::Done {

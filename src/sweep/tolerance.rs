@@ -170,17 +170,17 @@ pub struct Tolerance {
 /// The kind and level of a recorded setting's masks.
 fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
     if !rec.hardware_masks() {
-        let k = if rec.cfg.masks == "ideal" {
+        let k = if rec.cfg.masks.is_ideal() {
             Kind::Ideal
         } else {
             Kind::Other
         };
-        return Ok((k, f64::NAN, rec.cfg.masks.clone()));
+        return Ok((k, f64::NAN, rec.cfg.masks.to_string()));
     }
     let Some(pcmos) = rec.model.mask_generator.pcmos() else {
         return Ok((Kind::Other, f64::NAN, rec.model.name.clone()));
     };
-    let r = crate::chip::resolved::resolve(&rec.model, Some(rec.cfg.keep))?;
+    let r = crate::chip::resolved::resolve(&rec.model, Some(rec.cfg.keep.get()))?;
     let p = r
         .pcmos
         .ok_or_else(|| Error::internal("a PCMOS generator resolved without its PCMOS terms"))?;
@@ -215,7 +215,7 @@ fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
 
 /// The battery on `bits` bits of the setting's masks, one stream per seed of `seeds`.
 fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<BatteryView> {
-    if let crate::train::MaskSpec::Trace(p) = rec.cfg.mask_spec() {
+    if let crate::mask::SourceSpec::Trace { path: p, .. } = rec.cfg.mask_spec() {
         // A trace is one fixed stream, not a source to draw seeded streams from.
         return Err(Error::bad_input(format!(
             "masks `trace:{}`: the tolerance study draws seeded streams from an architecture or \
@@ -229,12 +229,12 @@ fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<Batte
     let mut n_bits = bits;
     for &seed in seeds {
         let mut src: Box<dyn MaskSource> = if rec.hardware_masks() {
-            let hw = Hardware::new(&rec.model, Some(rec.cfg.keep), seed)?;
+            let hw = Hardware::new(&rec.model, Some(rec.cfg.keep.get()), seed)?;
             lanes = hw.lanes();
             Box::new(hw)
         } else {
             Box::new(Ideal::with_stream(
-                rec.cfg.keep,
+                rec.cfg.keep.get(),
                 crate::rng::bernoulli::DEFAULT_PRECISION_BITS,
                 seed,
                 StreamId::default(),

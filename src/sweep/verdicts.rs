@@ -444,8 +444,7 @@ impl Decided {
 
 /// The design of a one-look decision on any grid, from `--metric`, `--delta` and the
 /// report's control: every setting compared with the control at α = 0.05.
-pub fn adhoc_design(column: &str, metric: &str, delta: f64) -> Result<Decision> {
-    let metric = Metric::parse(metric)?;
+pub fn adhoc_design(column: &str, metric: Metric, delta: f64) -> Result<Decision> {
     if !(delta.is_finite() && delta > 0.0) {
         return Err(Error::out_of_range("--delta", delta, "> 0, finite"));
     }

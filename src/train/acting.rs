@@ -12,12 +12,13 @@
 //! (energy and time are reported as 0).
 
 use super::calibration::Calibration;
-use super::config::{HostKind, MaskSpec, TrainConfig};
+use super::config::{HostKind, TrainConfig};
 use super::hostlog::{HostEpoch, Requantization};
 use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
 use crate::host::{FixedMlp, HostScratch, LayerError, Saturations};
 use crate::hw::{HostParams, HwModel};
+use crate::mask::SourceSpec;
 use crate::mask::{MaskBits, MaskSource, MaskVec};
 use crate::nn::{Masks, Mlp, Tape};
 
@@ -238,7 +239,7 @@ impl Acting {
 
 /// What the mask setting resolves to for a run.
 pub struct MaskPlan {
-    pub spec: MaskSpec,
+    pub spec: SourceSpec,
     /// The architecture (host section for `fixed`; the coprocessor for `hw:`).
     pub model: HwModel,
     /// The architecture file's text and a name for it (for config.json).
@@ -251,7 +252,7 @@ impl MaskPlan {
     pub fn new(cfg: &TrainConfig) -> Result<MaskPlan> {
         let spec = cfg.mask_spec();
         let path = match &spec {
-            MaskSpec::Hw(p) => Some(p.clone()),
+            SourceSpec::Hw(p) => Some(p.clone()),
             _ => cfg.hw.clone(),
         };
         let (model, model_text, model_name) = HwModel::load_or_default(path.as_deref())?;

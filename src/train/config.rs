@@ -5,7 +5,11 @@
 //! merge works on JSON values and the result is deserialised once, so an unknown key or a
 //! wrong type names its JSON path (`ddpg.batch_size`) and the file it came from.
 
+use crate::env::EnvId;
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
+use crate::mask::SourceSpec;
+use crate::nn::DropoutAt;
 use crate::rl::ddpg::DdpgParams;
 use crate::rl::trpo::TrpoParams;
 use serde::{Deserialize, Serialize};
@@ -37,18 +41,18 @@ pub struct TrainConfig {
     /// `ddpg` or `trpo`. Default ddpg.
     pub algo: Algo,
     /// Environment: `Hopper-v5`, `HalfCheetah-v5` (feature `mujoco`) or `PointMass`.
-    pub env: String,
+    pub env: EnvId,
     /// Seed of everything random in the run. Default 0.
     pub seed: u64,
     /// Epochs (DDPG: `ddpg.epoch_length` steps each; TRPO: iterations). Default 100.
     pub epochs: usize,
     /// Keep probability of dropout, (0, 1]. Default 1 (no dropout).
-    pub keep: f64,
+    pub keep: KeepP,
     /// Dropout positions: `none` or a comma list of `input`, `hidden1`, `hidden2`, ….
-    pub dropout_at: String,
+    pub dropout_at: DropoutAt,
     /// Mask source: `ideal`, `hw:FILE` (the coprocessor of an architecture) or
     /// `trace:FILE` (a recorded `.psmask` trace). Default ideal.
-    pub masks: String,
+    pub masks: SourceSpec,
     /// Acting path: `fixed` or `float`. Default: fixed with `hw:` masks, float otherwise.
     pub host: Option<HostKind>,
     /// Architecture file whose host section runs the fixed-point actor when the masks are
@@ -149,12 +153,12 @@ impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
             algo: Algo::Ddpg,
-            env: "Hopper-v5".into(),
+            env: EnvId::HOPPER,
             seed: 0,
             epochs: 100,
-            keep: 1.0,
-            dropout_at: "none".into(),
-            masks: "ideal".into(),
+            keep: KeepP::ONE,
+            dropout_at: DropoutAt::NONE,
+            masks: SourceSpec::Ideal,
             host: None,
             hw: None,
             per_episode_masks: false,
@@ -163,31 +167,6 @@ impl Default for TrainConfig {
             ddpg: DdpgParams::default(),
             trpo: TrpoParams::default(),
             evaluation: Evaluation::default(),
-        }
-    }
-}
-
-/// The parsed mask-source setting.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum MaskSpec {
-    Ideal,
-    Hw(PathBuf),
-    Trace(PathBuf),
-}
-
-impl MaskSpec {
-    /// Parse `ideal`, `hw:FILE` or `trace:FILE`.
-    pub fn parse(s: &str) -> Result<MaskSpec> {
-        if s == "ideal" {
-            Ok(MaskSpec::Ideal)
-        } else if let Some(f) = s.strip_prefix("hw:").filter(|f| !f.is_empty()) {
-            Ok(MaskSpec::Hw(f.into()))
-        } else if let Some(f) = s.strip_prefix("trace:").filter(|f| !f.is_empty()) {
-            Ok(MaskSpec::Trace(f.into()))
-        } else {
-            Err(Error::bad_input(format!(
-                "field `masks`: `{s}` is not valid; valid: ideal, hw:FILE, trace:FILE"
-            )))
         }
     }
 }
@@ -228,30 +207,26 @@ impl TrainConfig {
 
     /// Check the settings that the parameter structs do not check themselves.
     pub fn validate(&self) -> Result<()> {
-        if !(self.keep.is_finite() && self.keep > 0.0 && self.keep <= 1.0) {
-            return Err(Error::out_of_range("keep", self.keep, "(0, 1]"));
-        }
         if self.epochs > 1_000_000 {
             return Err(Error::out_of_range("epochs", self.epochs, "[0, 1000000]"));
         }
         if self.checkpoint_every == 0 {
             return Err(Error::out_of_range("checkpoint_every", 0, ">= 1"));
         }
-        MaskSpec::parse(&self.masks)?;
         self.evaluation.validate()?;
         self.ddpg.validate()?;
         self.trpo.validate()
     }
 
     /// Mask source setting.
-    pub fn mask_spec(&self) -> MaskSpec {
-        MaskSpec::parse(&self.masks).unwrap_or(MaskSpec::Ideal)
+    pub fn mask_spec(&self) -> SourceSpec {
+        self.masks.clone()
     }
 
     /// The acting path after defaults: fixed with hardware masks, float otherwise.
     pub fn host_kind(&self) -> HostKind {
         self.host.unwrap_or(match self.mask_spec() {
-            MaskSpec::Hw(_) => HostKind::Fixed,
+            SourceSpec::Hw(_) => HostKind::Fixed,
             _ => HostKind::Float,
         })
     }

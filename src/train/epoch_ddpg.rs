@@ -3,10 +3,10 @@
 //! warm, the host's re-quantization every `requantize_every` updates, then the evaluation and
 //! the epoch's progress row ([`DdpgRow`]).
 
-use super::config::MaskSpec;
 use super::rows::{ActingStats, DdpgRow, DdpgStats, EvalCounts};
 use super::run::{Learner, Run, derive_seed, stats, stream};
 use crate::error::{Error, Result};
+use crate::mask::SourceSpec;
 use crate::mask::{Ideal, MaskSource, StreamId};
 use crate::rl::ddpg::{UpdateStats, check_all_finite, scale_action, weight_sq};
 use crate::rl::ou::OuNoise;
@@ -24,8 +24,8 @@ impl Run {
         let actor = ddpg.actor.clone();
         let mut acting = self.acting(&actor, e)?;
         let learn_src: Box<dyn MaskSource> = match &self.plan.spec {
-            MaskSpec::Trace(_) => Box::new(Ideal::with_stream(
-                self.cfg.keep,
+            SourceSpec::Trace { .. } => Box::new(Ideal::with_stream(
+                self.cfg.keep.get(),
                 16,
                 seed,
                 StreamId {

@@ -10,6 +10,7 @@ use super::policy::RunPolicy;
 use super::sources::{build_source, plan_for};
 use crate::env::make_task;
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
 use crate::mask::MaskSource;
 use crate::nn::{Dropout, Masks, Tape};
 use crate::rl::ddpg::scale_action;
@@ -28,7 +29,7 @@ pub struct EvalSettings {
     pub seed: u64,
     /// Dropout on at this keep p, at the run's positions, with the run's mask source; `None`:
     /// dropout off (the deterministic policy, as a run's own evaluation).
-    pub keep: Option<f64>,
+    pub keep: Option<KeepP>,
 }
 
 /// One episode: its return and the states it went through.
@@ -84,9 +85,6 @@ pub fn evaluate_policy(policy: &RunPolicy, settings: &EvalSettings) -> Result<Po
     match settings.keep {
         None => net.set_dropout(None)?,
         Some(keep) => {
-            if !(keep.is_finite() && keep > 0.0 && keep <= 1.0) {
-                return Err(Error::out_of_range("--keep", keep, "(0, 1]"));
-            }
             if policy.positions.is_empty() {
                 return Err(Error::bad_input(format!(
                     "--keep {keep}: {}: field `dropout_at` = `{}`: the run's actor has no dropout positions; valid: --keep only for a run trained with dropout_at naming input or hidden layers",
@@ -97,8 +95,8 @@ pub fn evaluate_policy(policy: &RunPolicy, settings: &EvalSettings) -> Result<Po
             let mut cfg = policy.cfg.clone();
             cfg.keep = keep;
             let plan = plan_for(&cfg, &policy.cfg.masks)?;
-            source = Some(build_source(&plan, keep, settings.seed)?);
-            net.set_dropout(Some(Dropout::new(keep, &policy.positions)?))?;
+            source = Some(build_source(&plan, keep.get(), settings.seed)?);
+            net.set_dropout(Some(Dropout::new(keep.get(), &policy.positions)?))?;
         }
     }
     let mut env = make_task(&policy.cfg.env)?;
@@ -150,10 +148,10 @@ pub fn evaluate_policy(policy: &RunPolicy, settings: &EvalSettings) -> Result<Po
         episodes.push(ep);
     }
     Ok(PolicyEval {
-        env: policy.cfg.env.clone(),
+        env: policy.cfg.env.to_string(),
         dt_s: env.dt(),
         settings: settings.clone(),
-        masks: settings.keep.map(|_| policy.cfg.masks.clone()),
+        masks: settings.keep.map(|_| policy.cfg.masks.to_string()),
         mask_bits,
         episodes,
     })

@@ -41,7 +41,7 @@ pub mod sources;
 pub mod tensorboard;
 pub mod variant;
 
-pub use config::{Algo, EvalSize, Evaluation, HostKind, MaskSpec, TrainConfig};
+pub use config::{Algo, EvalSize, Evaluation, HostKind, TrainConfig};
 pub use reporter::Reporter;
 pub use rows::{DdpgRow, EpochRow, TrpoRow, column, columns};
 pub use run::*;

@@ -3,7 +3,7 @@
 
 use super::config::{Algo, TrainConfig};
 use crate::error::{Error, Result};
-use crate::nn::{Dropout, Mlp, MlpSpec, parse_positions};
+use crate::nn::{Dropout, Mlp, MlpSpec};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -73,7 +73,7 @@ pub fn load_policy(dir: &Path) -> Result<RunPolicy> {
             cp.display()
         ))
     };
-    if pol.env != cfg.env {
+    if cfg.env != pol.env {
         return Err(mismatch(
             "env",
             format!("`{}`", pol.env),
@@ -90,10 +90,12 @@ pub fn load_policy(dir: &Path) -> Result<RunPolicy> {
     let env =
         crate::env::make_task(&cfg.env).map_err(|e| e.context(format!("{}: field `env`", cp.display())))?;
     let hidden = cfg.actor_hidden().to_vec();
-    let positions = parse_positions(&cfg.dropout_at, hidden.len())
+    let positions = cfg
+        .dropout_at
+        .positions(hidden.len())
         .map_err(|e| e.context(format!("{}: field `dropout_at`", cp.display())))?;
     // As a run decides it (`train::run`): no positions, or keep 1, is no dropout.
-    let has_dropout = !positions.is_empty() && cfg.keep < 1.0;
+    let has_dropout = !positions.is_empty() && cfg.keep.get() < 1.0;
     let spec = match cfg.algo {
         Algo::Ddpg => MlpSpec::ddpg_actor(env.obs_dim(), &hidden, env.action_dim()),
         Algo::Trpo => MlpSpec::trpo_mean(env.obs_dim(), &hidden, env.action_dim()),
@@ -143,7 +145,7 @@ pub fn load_policy(dir: &Path) -> Result<RunPolicy> {
         "no dropout".to_string()
     };
     match (&pol.dropout, has_dropout) {
-        (Some(d), true) if d.keep == cfg.keep && d.positions == positions => {}
+        (Some(d), true) if d.keep == cfg.keep.get() && d.positions == positions => {}
         (None, false) => {}
         (Some(d), _) => {
             return Err(mismatch(
@@ -155,7 +157,7 @@ pub fn load_policy(dir: &Path) -> Result<RunPolicy> {
         (None, true) => return Err(mismatch("dropout", "null".into(), want)),
     }
     if has_dropout {
-        net.set_dropout(Some(Dropout::new(cfg.keep, &positions)?))?;
+        net.set_dropout(Some(Dropout::new(cfg.keep.get(), &positions)?))?;
     }
     Ok(RunPolicy {
         dir: dir.to_path_buf(),

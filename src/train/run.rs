@@ -38,7 +38,7 @@
 
 use super::acting::{Acting, MaskPlan};
 use super::calibration::Calibration;
-use super::config::{Algo, EvalSize, HostKind, MaskSpec, TrainConfig};
+use super::config::{Algo, EvalSize, HostKind, TrainConfig};
 use super::hostlog::{HOST_LOG, HostEpoch, HostLog};
 use super::progress::Progress;
 use super::reporter::Reporter;
@@ -48,8 +48,9 @@ use super::variant::{Architecture, VARIANT, uses_architecture, variant};
 use crate::env::Env;
 use crate::error::{Error, Result};
 use crate::hw::FormatMode;
+use crate::mask::SourceSpec;
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, Replay, StreamId};
-use crate::nn::{Dropout, Masks, Mlp, Tape, parse_positions};
+use crate::nn::{Dropout, Masks, Mlp, Tape};
 use crate::rl::baseline::LinearFeatureBaseline;
 use crate::rl::checkpoint::{Reader, Writer};
 use crate::rl::ddpg::{Ddpg, check_all_finite, scale_action};
@@ -310,16 +311,16 @@ impl Run {
         let eval_env = make_env(&cfg.env)?;
         let (od, ad) = (env.obs_dim(), env.action_dim());
         let n_hidden = cfg.actor_hidden().len();
-        let positions = parse_positions(&cfg.dropout_at, n_hidden).map_err(|e| e.context("dropout_at"))?;
-        let dropout = if positions.is_empty() || cfg.keep >= 1.0 {
+        let positions = cfg.dropout_at.positions(n_hidden)?;
+        let dropout = if positions.is_empty() || cfg.keep.get() >= 1.0 {
             None
         } else {
-            Some(Dropout::new(cfg.keep, &positions)?)
+            Some(Dropout::new(cfg.keep.get(), &positions)?)
         };
         if dropout.is_some()
-            && let MaskSpec::Hw(_) = plan.spec
+            && let SourceSpec::Hw(_) = plan.spec
         {
-            crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep)).map_err(|e| {
+            crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep.get())).map_err(|e| {
                 e.context(format!(
                     "--keep {} with architecture `{}`",
                     cfg.keep, plan.model.name
@@ -367,7 +368,7 @@ impl Run {
             run.progress = Progress::reopen(&out.join("progress.csv"), &cols, run.epoch)?;
             run.host_log = HostLog::reopen(&out.join(HOST_LOG), run.epoch)?;
         }
-        if let MaskSpec::Trace(p) = &run.plan.spec
+        if let SourceSpec::Trace { path: p, .. } = &run.plan.spec
             && run.dropout.is_some()
         {
             let mut src = Replay::open(p, false)?;
@@ -517,10 +518,10 @@ impl Run {
 
     /// Mask source of stream `which` of epoch `e` (ideal or a coprocessor instance).
     pub(super) fn source(&self, e: u64, which: u64) -> Result<Box<dyn MaskSource>> {
-        let keep = self.cfg.keep;
+        let keep = self.cfg.keep.get();
         let seed = derive_seed(self.cfg.seed, e, which);
         Ok(match &self.plan.spec {
-            MaskSpec::Hw(_) => Box::new(Hardware::new(&self.plan.model, Some(keep), seed)?),
+            SourceSpec::Hw(_) => Box::new(Hardware::new(&self.plan.model, Some(keep), seed)?),
             _ => Box::new(Ideal::with_stream(
                 keep,
                 16,
@@ -544,7 +545,7 @@ impl Run {
             return Acting::new(&self.cfg, &self.plan.model, net, None, cal, self.updates);
         }
         let src = match &self.plan.spec {
-            MaskSpec::Trace(_) => self
+            SourceSpec::Trace { .. } => self
                 .trace
                 .take()
                 .ok_or_else(|| Error::internal("trace source missing"))?,
@@ -561,7 +562,7 @@ impl Run {
         let (src, cal) = acting.into_parts();
         self.calibration = cal;
         if let Some(src) = src
-            && let MaskSpec::Trace(_) = self.plan.spec
+            && let SourceSpec::Trace { .. } = self.plan.spec
         {
             self.trace_bits += drawn;
             self.trace = Some(src);

@@ -72,11 +72,12 @@
 //! inputs give bit-identical files.
 
 use super::acting::{Acting, MaskPlan};
-use super::config::{Algo, HostKind, MaskSpec};
+use super::config::{Algo, HostKind};
 pub use super::policy::{RunPolicy, load_policy};
 use super::sources::{build_source, plan_for, stream_lanes};
 use crate::error::{Error, Result};
 use crate::mask::MaskSource;
+use crate::mask::SourceSpec;
 use crate::nn::{Masks, Tape, position_name};
 use crate::report::format::csv_line;
 use crate::rl::ddpg::scale_action;
@@ -205,7 +206,7 @@ impl Settings {
 /// are no masks to measure.
 pub fn load_run(dir: &Path) -> Result<RunPolicy> {
     let pol = load_policy(dir)?;
-    if pol.positions.is_empty() || pol.cfg.keep >= 1.0 {
+    if pol.positions.is_empty() || pol.cfg.keep.get() >= 1.0 {
         return Err(Error::bad_input(format!(
             "{}: fields `keep` = {} and `dropout_at` = `{}`: the run's actor has no dropout, so there are no \
              masks to measure; valid: keep in (0, 1) with dropout_at naming input or hidden layers",
@@ -1000,9 +1001,9 @@ pub struct Exploration {
 
 fn architecture_of(plan: &MaskPlan) -> String {
     match plan.spec {
-        MaskSpec::Hw(_) => plan.model.name.clone(),
-        MaskSpec::Ideal => "ideal (xoshiro256++ Bernoulli, 2^-16)".into(),
-        MaskSpec::Trace(_) => "recorded trace".into(),
+        SourceSpec::Hw(_) => plan.model.name.clone(),
+        SourceSpec::Ideal => "ideal (xoshiro256++ Bernoulli, 2^-16)".into(),
+        SourceSpec::Trace { .. } => "recorded trace".into(),
     }
 }
 
@@ -1011,7 +1012,7 @@ fn architecture_of(plan: &MaskPlan) -> String {
 /// stage.
 pub fn explore(
     dir: &Path,
-    specs: &[String],
+    specs: &[SourceSpec],
     s: &Settings,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Exploration> {
@@ -1022,12 +1023,12 @@ pub fn explore(
         ));
     }
     let pol = load_run(dir)?;
-    let keep = pol.cfg.keep;
+    let keep = pol.cfg.keep.get();
     let plans = specs
         .iter()
         .map(|sp| plan_for(&pol.cfg, sp))
         .collect::<Result<Vec<_>>>()?;
-    let ideal_plan = plan_for(&pol.cfg, "ideal")?;
+    let ideal_plan = plan_for(&pol.cfg, &SourceSpec::Ideal)?;
     let env_seed = sub_seed(s.seed, 0, stream::ENV);
     progress(&format!(
         "clean path: {} steps of {} on {}",
@@ -1047,7 +1048,7 @@ pub fn explore(
         // the trace's next N masks.
         let twin_seed = sub_seed(s.seed, index as u64, stream::TWIN);
         let twin_src = match plan.spec {
-            MaskSpec::Trace(_) => src,
+            SourceSpec::Trace { .. } => src,
             _ => build_source(plan, keep, twin_seed).map_err(ctx)?,
         };
         let (twin, _) = deltas(&pol, plan, &path, twin_src).map_err(ctx)?;
@@ -1082,7 +1083,7 @@ pub fn explore(
     let mut sources = Vec::with_capacity(specs.len());
     for (i, (spec, plan)) in specs.iter().zip(&plans).enumerate() {
         progress(&format!("source {}/{}: {spec}", i + 1, specs.len()));
-        let (mut r, cols) = measure(i + 1, spec, plan)?;
+        let (mut r, cols) = measure(i + 1, &spec.to_string(), plan)?;
         r.comparison = Some(compare(
             &cols,
             &ref_cols,
@@ -1099,7 +1100,7 @@ pub fn explore(
         format: FORMAT,
         run: RunInfo {
             dir: dir.display().to_string(),
-            env: pol.cfg.env.clone(),
+            env: pol.cfg.env.to_string(),
             algo: pol.cfg.algo,
             epochs: pol.epochs,
             keep,

@@ -10,9 +10,10 @@
 //! run, for its EPP outside the run (`psoc epp actor --from-run`).
 
 use super::acting::MaskPlan;
-use super::config::{MaskSpec, TrainConfig};
+use super::config::TrainConfig;
 use crate::epp::actor::ActorWorkload;
 use crate::error::{Error, Result};
+use crate::mask::SourceSpec;
 use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
 use crate::rng::bernoulli::DEFAULT_PRECISION_BITS;
 use std::path::Path;
@@ -20,13 +21,12 @@ use std::path::Path;
 /// The architecture and spec behind `spec` (what `psoc train --masks` takes) for a run of
 /// `cfg`, checked to serve the run's keep probability when the bits come from hardware.
 /// Errors name the spec, the file, the field and the value.
-pub fn plan_for(cfg: &TrainConfig, spec: &str) -> Result<MaskPlan> {
-    MaskSpec::parse(spec).map_err(|e| e.context(format!("--masks {spec}")))?;
+pub fn plan_for(cfg: &TrainConfig, spec: &SourceSpec) -> Result<MaskPlan> {
     let mut c = cfg.clone();
-    c.masks = spec.to_string();
+    c.masks = spec.clone();
     let plan = MaskPlan::new(&c).map_err(|e| e.context(format!("--masks {spec}")))?;
-    if let MaskSpec::Hw(_) = plan.spec {
-        crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep)).map_err(|e| {
+    if let SourceSpec::Hw(_) = plan.spec {
+        crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep.get())).map_err(|e| {
             e.context(format!(
                 "--masks {spec}: keep {} (the run's config.json) with architecture `{}`",
                 cfg.keep, plan.model.name
@@ -41,14 +41,14 @@ pub fn plan_for(cfg: &TrainConfig, spec: &str) -> Result<MaskPlan> {
 /// ignores it).
 pub fn build_source(plan: &MaskPlan, keep: f64, seed: u64) -> Result<Box<dyn MaskSource>> {
     Ok(match &plan.spec {
-        MaskSpec::Hw(_) => Box::new(Hardware::new(&plan.model, Some(keep), seed)?),
-        MaskSpec::Ideal => Box::new(Ideal::with_stream(
+        SourceSpec::Hw(_) => Box::new(Hardware::new(&plan.model, Some(keep), seed)?),
+        SourceSpec::Ideal => Box::new(Ideal::with_stream(
             keep,
             DEFAULT_PRECISION_BITS,
             seed,
             StreamId::default(),
         )?),
-        MaskSpec::Trace(p) => Box::new(Replay::open(p, false)?),
+        SourceSpec::Trace { path: p, .. } => Box::new(Replay::open(p, false)?),
     })
 }
 
@@ -57,7 +57,7 @@ pub fn build_source(plan: &MaskPlan, keep: f64, seed: u64) -> Result<Box<dyn Mas
 /// trace, the software generator).
 pub fn stream_lanes(plan: &MaskPlan) -> Option<u32> {
     match &plan.spec {
-        MaskSpec::Hw(_) => plan.model.mask_generator.coproc().map(|c| c.lanes),
+        SourceSpec::Hw(_) => plan.model.mask_generator.coproc().map(|c| c.lanes),
         _ => None,
     }
 }
@@ -74,12 +74,14 @@ pub fn actor_workload_of_run(dir: &Path, forwards: u64, seed: u64) -> Result<Act
     let mut layers = vec![env.obs_dim()];
     layers.extend_from_slice(cfg.actor_hidden());
     layers.push(env.action_dim());
-    let dropout_at = crate::nn::parse_positions(&cfg.dropout_at, cfg.actor_hidden().len())
+    let dropout_at = cfg
+        .dropout_at
+        .positions(cfg.actor_hidden().len())
         .map_err(|e| e.context(format!("{}: dropout_at", p.display())))?;
     Ok(ActorWorkload {
         layers,
         dropout_at,
-        keep: cfg.keep,
+        keep: cfg.keep.get(),
         forwards,
         seed,
     })

@@ -7,8 +7,9 @@
 //! `evaluation.steps`) or, having no value of its own, left out (`hw` without a file: the
 //! built-in architecture, which `architecture.*` names when it is used).
 
-use super::config::{MaskSpec, TrainConfig};
+use super::config::TrainConfig;
 use crate::error::{Error, Result};
+use crate::mask::SourceSpec;
 use serde_json::{Map, Value};
 
 /// The file's name in a run folder.
@@ -24,7 +25,7 @@ pub struct Architecture<'a> {
 /// Whether the run's acting path uses its architecture: hardware masks, or the fixed-point host
 /// (whose section of the file, or of the built-in model, runs the actor).
 pub fn uses_architecture(cfg: &TrainConfig) -> bool {
-    matches!(cfg.mask_spec(), MaskSpec::Hw(_)) || cfg.host_kind() == super::config::HostKind::Fixed
+    matches!(cfg.mask_spec(), SourceSpec::Hw(_)) || cfg.host_kind() == super::config::HostKind::Fixed
 }
 
 fn flatten(prefix: &str, v: &Value, out: &mut Map<String, Value>) {

@@ -14,9 +14,10 @@
 
 use crate::common;
 
-use psoc::mask::SourceSpec;
+use psoc::hw::KeepP;
 use psoc::mask::dump::{DumpFormat, dump};
 use psoc::mask::open::record;
+use psoc::mask::{OpenSpec, SourceSpec};
 use std::process::Command;
 
 const TESTS: [u32; 17] = [0, 1, 2, 3, 4, 8, 10, 11, 12, 13, 15, 16, 100, 101, 202, 203, 204];
@@ -31,14 +32,9 @@ fn dieharder_finds_no_failure_in_ideal_bits() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("half.psmask");
     let raw = dir.path().join("half.raw");
-    let args = SourceSpec {
-        hw: None,
-        ideal: true,
-        keep: Some(0.5),
-        lanes: None,
-        seed: 1,
-        precision_bits: 16,
-        ..Default::default()
+    let args = OpenSpec {
+        keep: Some(KeepP::new(0.5).unwrap()),
+        ..OpenSpec::new(SourceSpec::Ideal)
     };
     record(&args, 100_000_000, &trace).unwrap();
     dump(&trace, DumpFormat::Raw, Some(&raw)).unwrap();

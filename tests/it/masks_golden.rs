@@ -2,9 +2,10 @@
 //! and require the same bits and the same header. Pins the value stability of the ideal
 //! source, the lane banks and the coprocessor for fixed seeds.
 
-use psoc::mask::SourceSpec;
+use psoc::hw::KeepP;
 use psoc::mask::open::record;
 use psoc::mask::trace::read_trace;
+use psoc::mask::{OpenSpec, SourceSpec};
 use std::path::{Path, PathBuf};
 
 /// One golden trace: file stem, --hw file (None for --ideal), --keep, --lanes.
@@ -45,14 +46,11 @@ fn golden_traces_re_record_bit_identically() {
     let dir = tempfile::tempdir().unwrap();
     for (name, hw, keep, lanes) in GOLDEN {
         let golden = Path::new("traces").join(format!("{name}.psmask"));
-        let args = SourceSpec {
-            hw: hw.map(PathBuf::from),
-            ideal: hw.is_none(),
-            keep,
+        let source = hw.map_or(SourceSpec::Ideal, |h| SourceSpec::Hw(PathBuf::from(h)));
+        let args = OpenSpec {
+            keep: keep.map(|k| KeepP::new(k).unwrap()),
             lanes,
-            seed: 1,
-            precision_bits: 16,
-            ..Default::default()
+            ..OpenSpec::new(source)
         };
         let fresh = dir.path().join(format!("{name}.psmask"));
         record(&args, 32768, &fresh).unwrap();
@@ -89,12 +87,9 @@ fn golden_traces_re_record_bit_identically() {
 fn a_delay_model_moves_the_clock_but_not_the_bits() {
     let dir = tempfile::tempdir().unwrap();
     let rec = |hw: &str, keep: Option<f64>, name: &str| {
-        let args = SourceSpec {
-            hw: Some(PathBuf::from(hw)),
-            keep,
-            seed: 1,
-            precision_bits: 16,
-            ..Default::default()
+        let args = OpenSpec {
+            keep: keep.map(|k| KeepP::new(k).unwrap()),
+            ..OpenSpec::new(SourceSpec::Hw(PathBuf::from(hw)))
         };
         let out = dir.path().join(name);
         record(&args, 32768, &out).unwrap();

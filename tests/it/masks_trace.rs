@@ -4,22 +4,20 @@
 
 use crate::common;
 use crate::common::psoc_cmd;
-use psoc::mask::SourceSpec;
+use psoc::hw::KeepP;
 use psoc::mask::dump::{DumpFormat, dump};
 use psoc::mask::open::record;
 use psoc::mask::trace::{self, TraceHeader, read_trace, verify_trace};
 use psoc::mask::{Ideal, MaskSource, MaskVec, Replay};
+use psoc::mask::{OpenSpec, SourceSpec};
 use std::path::{Path, PathBuf};
 
-fn ideal_args(keep: f64, seed: u64, lanes: Option<u32>) -> SourceSpec {
-    SourceSpec {
-        hw: None,
-        ideal: true,
-        keep: Some(keep),
+fn ideal_args(keep: f64, seed: u64, lanes: Option<u32>) -> OpenSpec {
+    OpenSpec {
+        keep: Some(KeepP::new(keep).unwrap()),
         lanes,
         seed,
-        precision_bits: 16,
-        ..Default::default()
+        ..OpenSpec::new(SourceSpec::Ideal)
     }
 }
 
