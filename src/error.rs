@@ -4,6 +4,11 @@
 //! wrong; exit code 2) and *internal failure* (a bug or an I/O failure we did not expect;
 //! exit code 1). Every bad-input message names where the value came from (file, JSON path),
 //! the value, and the valid range.
+//!
+//! The library speaks in *fields* (`keep`, `precision_bits`), not in the flags of a command
+//! line: an error about a setting says "field `keep`: …" and carries the field's name
+//! ([`Error::field`]), so that a client maps it to what its user typed — the CLI to `--keep`,
+//! the Python binding to its argument (`Error::rename_field`).
 
 use std::fmt;
 use std::path::Path;
@@ -31,6 +36,9 @@ pub enum ErrorKind {
 pub struct Error {
     pub kind: ErrorKind,
     pub message: String,
+    /// The setting the error is about, as the library names it (`keep`, `precision_bits`);
+    /// `None` for an error about a file's contents or no one setting.
+    pub field: Option<String>,
 }
 
 impl Error {
@@ -39,6 +47,7 @@ impl Error {
         Error {
             kind: ErrorKind::BadInput,
             message: message.into(),
+            field: None,
         }
     }
 
@@ -47,6 +56,7 @@ impl Error {
         Error {
             kind: ErrorKind::Unservable,
             message: message.into(),
+            field: None,
         }
     }
 
@@ -55,23 +65,49 @@ impl Error {
         Error {
             kind: ErrorKind::Internal,
             message: message.into(),
+            field: None,
         }
     }
 
     /// A value at `path` (a JSON path like `mask_generator.pcmos.target_p`) that lies outside
     /// its valid range.
     pub fn out_of_range(path: &str, value: impl fmt::Display, range: &str) -> Self {
-        Error::bad_input(format!(
-            "field `{path}`: value {value} is out of range; valid: {range}"
-        ))
+        Error::in_field(path, format!("value {value} is out of range; valid: {range}"))
+    }
+
+    /// Bad input about the setting `field`: "field `field`: {detail}", the field carried.
+    pub fn in_field(field: &str, detail: impl fmt::Display) -> Self {
+        Error {
+            field: Some(field.to_string()),
+            ..Error::bad_input(format!("field `{field}`: {detail}"))
+        }
+    }
+
+    /// This error, in the context of the setting `field` ("field `field`: …"); the field is
+    /// carried unless the error already names one.
+    pub fn in_field_context(mut self, field: &str) -> Self {
+        self.message = format!("field `{field}`: {}", self.message);
+        self.field.get_or_insert_with(|| field.to_string());
+        self
+    }
+
+    /// The message with the field's name given as the client calls it: `to` maps the
+    /// library's name to the client's (`keep` → `--keep`), which is added after the first
+    /// "field `keep`" as "field `keep` (--keep)"; `None` leaves the message as it is.
+    pub fn rename_field(mut self, to: impl Fn(&str) -> Option<String>) -> Self {
+        if let Some(f) = &self.field
+            && let Some(name) = to(f)
+        {
+            let at = format!("field `{f}`");
+            self.message = self.message.replacen(&at, &format!("{at} ({name})"), 1);
+        }
+        self
     }
 
     /// A value of the setting `field` that is not valid, with what is: "field `keep`: value `x`
     /// is not valid; valid: a number in (0, 1]".
     pub fn field(field: &str, value: impl fmt::Display, valid: &str) -> Self {
-        Error::bad_input(format!(
-            "field `{field}`: value `{value}` is not valid; valid: {valid}"
-        ))
+        Error::in_field(field, format!("value `{value}` is not valid; valid: {valid}"))
     }
 
     /// The same error, as the architecture's refusal of a probability asked of it: bad input
@@ -123,3 +159,27 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_field_is_carried_through_context_and_renamed_by_the_client() {
+        let e = Error::out_of_range("precision_bits", 40, "[1, 32]").context("--ideal source");
+        assert_eq!(e.field.as_deref(), Some("precision_bits"));
+        assert_eq!(e.exit_code(), 2);
+        let cli = e.rename_field(|f| Some(format!("--{}", f.replace('_', "-"))));
+        assert_eq!(
+            cli.message,
+            "--ideal source: field `precision_bits` (--precision-bits): value 40 is out of range; valid: [1, 32]"
+        );
+        let plain = Error::bad_input("no field").rename_field(|_| Some("--x".into()));
+        assert_eq!(plain.message, "no field");
+        let c = Error::bad_input("bad").in_field_context("masks");
+        assert_eq!(
+            (c.message.as_str(), c.field.as_deref()),
+            ("field `masks`: bad", Some("masks"))
+        );
+    }
+}

@@ -1,6 +1,6 @@
 //! The `psoc` command: parses arguments and hands them to the library.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use psoc::cli;
 
 #[derive(Debug, Parser)]
@@ -59,7 +59,18 @@ fn main() {
         Cmd::Validate(a) => cli::validate::run(a),
     };
     if let Err(e) = res {
+        let e = e.rename_field(|f| flag_of(f, &Cli::command()));
         eprintln!("error: {e}");
         std::process::exit(e.exit_code());
     }
+}
+
+/// The flag a library field is set with (`precision_bits` → `--precision-bits`), if some
+/// subcommand has it: the library names fields, the command line its flags.
+fn flag_of(field: &str, cmd: &clap::Command) -> Option<String> {
+    let long = field.replace('_', "-");
+    fn has(cmd: &clap::Command, long: &str) -> bool {
+        cmd.get_arguments().any(|a| a.get_long() == Some(long)) || cmd.get_subcommands().any(|c| has(c, long))
+    }
+    has(cmd, &long).then(|| format!("--{long}"))
 }

@@ -28,10 +28,22 @@ use std::sync::{Mutex, MutexGuard};
 /// serve a probability) is `ValueError`, anything else `RuntimeError`; the message is the
 /// library's, unchanged.
 fn py_err(e: Error) -> PyErr {
+    let e = e.rename_field(py_arg_of);
     match e.kind {
         ErrorKind::BadInput | ErrorKind::Unservable => PyValueError::new_err(e.message),
         ErrorKind::Internal | ErrorKind::TestFailed => PyRuntimeError::new_err(e.message),
     }
+}
+
+/// The argument of this module's functions that sets the library's field `field`, where the
+/// two names differ (the library names fields; a Python user reads the argument they passed).
+fn py_arg_of(field: &str) -> Option<String> {
+    let arg = match field {
+        "masks" => "spec",
+        // The other fields are named as the arguments are (keep, seed, lanes, precision_bits, …).
+        _ => return None,
+    };
+    Some(format!("argument `{arg}`"))
 }
 
 /// A JSON value as the Python object `json.loads` makes of it (dicts, lists, floats, …).

@@ -136,19 +136,19 @@ def test_ledger_grows_by_the_bits_drawn():
 def test_bad_input_raises_value_error_with_the_library_message(tmp_path):
     with pytest.raises(ValueError, match=r"nope\.json: cannot read"):
         psoc.MaskSource("hw:nope.json", keep=0.8)
-    with pytest.raises(ValueError, match=r"field `--keep`: value 0.3 is out of range; valid: \(0\.5, 1\)"):
+    with pytest.raises(ValueError, match=r"field `keep`: value 0.3 is out of range; valid: \(0\.5, 1\)"):
         psoc.MaskSource(f"hw:{SA1100}", keep=0.3)
     with pytest.raises(ValueError, match=r"field `keep`: value 1.5 is out of range; valid: \(0, 1\]"):
         psoc.MaskSource("ideal", keep=1.5)
-    with pytest.raises(ValueError, match=r"--keep: required with --ideal"):
+    with pytest.raises(ValueError, match=r"field `keep`: required with"):
         psoc.MaskSource("ideal")
     with pytest.raises(ValueError, match=r"valid: ideal, hw:FILE, trace:FILE"):
         psoc.MaskSource("gaussian", keep=0.8)
-    with pytest.raises(ValueError, match=r"--lanes: value 4 disagrees"):
+    with pytest.raises(ValueError, match=r"field `lanes`: value 4 disagrees"):
         psoc.MaskSource(f"hw:{SA1100}", keep=0.8, lanes=4)
     with pytest.raises(ValueError, match=r"field `seed`: value -1 is out of range"):
         psoc.MaskSource("ideal", keep=0.8, seed=-1)
-    with pytest.raises(ValueError, match=r"wrap: only a trace source"):
+    with pytest.raises(ValueError, match=r"field `wrap`: only a trace source"):
         psoc.MaskSource("ideal", keep=0.8, wrap=True)
     bad = tmp_path / "bad.psmask"
     bad.write_bytes(b"PSOCMASK garbage")

@@ -149,7 +149,7 @@ def test_seeds_reproduce():
 
 
 def test_bad_arguments():
-    with pytest.raises(ValueError, match=r"field `--keep`: value 0.4 is out of range; valid: \(0\.5, 1\)"):
+    with pytest.raises(ValueError, match=r"field `keep`: value 0.4 is out of range; valid: \(0\.5, 1\)"):
         HwDropout(SA1100, 0.4)
     with pytest.raises(ValueError, match="cannot read"):
         HwDropout("hw:missing.json", 0.8)

@@ -60,7 +60,7 @@ const LOOKAHEAD_BITS: usize = 8192;
 /// (target_p, or p at its vdd_v), else [`DEFAULT_KEEP_P`].
 pub fn resolve_keep_p(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
     if let Some(p) = keep_p {
-        crate::hw::check_keep_for(&model.mask_generator, "--keep", p).map_err(Error::into_unservable)?;
+        crate::hw::check_keep_for(&model.mask_generator, "keep", p).map_err(Error::into_unservable)?;
         return Ok(p);
     }
     Ok(match model.mask_generator.pcmos() {

@@ -47,12 +47,13 @@ pub struct KeepPoint {
 /// 2 ≤ points ≤ 10,001).
 pub fn keep_grid(min: f64, max: f64, points: usize) -> Result<Vec<f64>> {
     if !(min.is_finite() && max.is_finite() && 0.0 < min && min < max && max <= 1.0) {
-        return Err(Error::bad_input(format!(
-            "--min {min} / --max {max}: valid: 0 < min < max <= 1"
-        )));
+        return Err(Error::in_field(
+            "min",
+            format!("{min} with max {max}: valid: 0 < min < max <= 1"),
+        ));
     }
     if !(2..=10_001).contains(&points) {
-        return Err(Error::out_of_range("--points", points, "[2, 10001]"));
+        return Err(Error::out_of_range("points", points, "[2, 10001]"));
     }
     Ok((0..points)
         .map(|i| min + (max - min) * i as f64 / (points - 1) as f64)

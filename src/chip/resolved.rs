@@ -266,7 +266,7 @@ fn without_nulls<S: serde::Serializer>(m: &HwModel, s: S) -> std::result::Result
 /// quantised p.
 pub fn resolve(model: &HwModel, keep_p: Option<f64>) -> Result<Resolved> {
     if let Some(p) = keep_p {
-        crate::hw::check_keep_for(&model.mask_generator, "--keep", p).map_err(Error::into_unservable)?;
+        crate::hw::check_keep_for(&model.mask_generator, "keep", p).map_err(Error::into_unservable)?;
     }
     let h = &model.host;
     let host = HostDerived {
@@ -420,7 +420,7 @@ fn resolve_pcmos(
     let (from, op) = match keep_p {
         Some(k) => (
             OperatingFrom::KeepP,
-            switch::OperatingPoint::for_keep_p(p, clock_hz, k).map_err(|e| e.context("--keep"))?,
+            switch::OperatingPoint::for_keep_p(p, clock_hz, k).map_err(|e| e.in_field_context("keep"))?,
         ),
         None => (
             match p.operating_point {

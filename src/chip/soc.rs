@@ -160,8 +160,9 @@ impl Soc {
                 c.trace = Some(Box::new(rec));
                 Ok(())
             }
-            Supply::Software(_) => Err(Error::bad_input(
-                "--vcd: kind `software` has no coprocessor to trace",
+            Supply::Software(_) => Err(Error::in_field(
+                "vcd",
+                "kind `software` has no coprocessor to trace",
             )),
         }
     }

@@ -252,10 +252,10 @@ impl Plan {
     pub fn run(&self, ng: &Ngspice, library: &Path, work: &Path, processes: usize) -> Result<Measured> {
         super::process::check_supplies(&self.supplies_v)?;
         if !(self.sigma_v.is_finite() && self.sigma_v > 0.0 && self.sigma_v <= 2.0) {
-            return Err(Error::out_of_range("--sigma-v", self.sigma_v, "(0, 2] V"));
+            return Err(Error::out_of_range("sigma_v", self.sigma_v, "(0, 2] V"));
         }
         if !(1..=1_000_000).contains(&self.samples) {
-            return Err(Error::out_of_range("--samples", self.samples, "[1, 1000000]"));
+            return Err(Error::out_of_range("samples", self.samples, "[1, 1000000]"));
         }
         let groups = self.split();
         let mut benches = vec![self.static_bench(library)];

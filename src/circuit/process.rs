@@ -53,10 +53,13 @@ impl Corner {
             .into_iter()
             .find(|c| c.lib_section() == s)
             .ok_or_else(|| {
-                Error::bad_input(format!(
-                    "--corner: value {s:?} is not a SKY130 corner; valid: {}",
-                    Corner::ALL.map(Corner::lib_section).join(", ")
-                ))
+                Error::in_field(
+                    "corner",
+                    format!(
+                        "value {s:?} is not a SKY130 corner; valid: {}",
+                        Corner::ALL.map(Corner::lib_section).join(", ")
+                    ),
+                )
             })
     }
 }
@@ -64,12 +67,12 @@ impl Corner {
 /// Check that every supply lies in [[`MIN_SUPPLY_V`], [`MAX_SUPPLY_V`]], naming the first that does not.
 pub fn check_supplies(supplies_v: &[f64]) -> Result<()> {
     if supplies_v.is_empty() {
-        return Err(Error::bad_input("--supplies: no supply given"));
+        return Err(Error::in_field("supplies", "no supply given"));
     }
     for &v in supplies_v {
         if !(v.is_finite() && (MIN_SUPPLY_V..=MAX_SUPPLY_V).contains(&v)) {
             return Err(Error::out_of_range(
-                "--supplies",
+                "supplies",
                 v,
                 &format!(
                     "[{MIN_SUPPLY_V}, {MAX_SUPPLY_V}] V (the SKY130 1.8 V devices' operating range, down to \
@@ -114,10 +117,7 @@ mod tests {
         assert_eq!(e.exit_code(), 2);
         check_supplies(&[0.4, 1.0, 1.95]).unwrap();
         let e = check_supplies(&[0.6, 2.5]).unwrap_err();
-        assert!(
-            e.message.contains("--supplies") && e.message.contains("2.5"),
-            "{e}"
-        );
+        assert!(e.message.contains("supplies") && e.message.contains("2.5"), "{e}");
         assert!(check_supplies(&[0.3]).is_err() && check_supplies(&[]).is_err());
         let e = library_in(Path::new("/nonexistent/sky")).unwrap_err();
         assert!(e.message.contains("/nonexistent/sky/sky130_fd_pr") && e.message.contains("setup-sky130"));

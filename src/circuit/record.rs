@@ -135,10 +135,13 @@ impl Characterization {
         );
         let clock_hz = 1.0 / self.plan.timing.hold_s;
         let (Some(d), Some(efit), Some(law)) = (&self.delay_fit, &self.energy_fit, &self.law) else {
-            return Err(Error::bad_input(format!(
-                "--hw-out: a hardware file needs the fits of at least 4 supplies; the characterisation has {}",
-                self.measured.points.len()
-            )));
+            return Err(Error::in_field(
+                "hw_out",
+                format!(
+                    "a hardware file needs the fits of at least 4 supplies; the characterisation has {}",
+                    self.measured.points.len()
+                ),
+            ));
         };
         let vmax = law.vdd_range_v().1;
         {
@@ -173,13 +176,16 @@ impl Characterization {
             .map(|p| p.vdd_for_keep(target_p))
             .unwrap_or(f64::NAN);
         if !vdd.is_finite() {
-            return Err(Error::bad_input(format!(
-                "--target-p: value {target_p} needs a supply outside the characterised range; valid: {:.4} to {:.4}",
-                m.mask_generator
-                    .pcmos()
-                    .map_or(f64::NAN, |p| p.p_at_vdd(law.vdd_range_v().0)),
-                m.mask_generator.pcmos().map_or(f64::NAN, |p| p.p_at_vdd(vmax)),
-            )));
+            return Err(Error::in_field(
+                "target_p",
+                format!(
+                    "value {target_p} needs a supply outside the characterised range; valid: {:.4} to {:.4}",
+                    m.mask_generator
+                        .pcmos()
+                        .map_or(f64::NAN, |p| p.p_at_vdd(law.vdd_range_v().0)),
+                    m.mask_generator.pcmos().map_or(f64::NAN, |p| p.p_at_vdd(vmax)),
+                ),
+            ));
         }
         let leak = self.leakage_at(vdd);
         if let Some(c) = m.mask_generator.coproc_mut() {

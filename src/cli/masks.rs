@@ -264,6 +264,7 @@ pub fn analyze(
         Ok(())
     } else {
         Err(Error {
+            field: None,
             kind: ErrorKind::TestFailed,
             message: format!(
                 "{} of {} tests failed family-wise (Holm) at alpha = {}",
@@ -341,6 +342,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         Ok(())
     } else {
         Err(Error {
+            field: None,
             kind: ErrorKind::TestFailed,
             message: format!(
                 "false-failure rates above their bounds: {}{}",

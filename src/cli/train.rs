@@ -223,6 +223,7 @@ fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<(
     }
     match first_err {
         Some(e) => Err(Error {
+            field: None,
             kind: e.kind,
             message: "one or more runs failed (see above)".into(),
         }),

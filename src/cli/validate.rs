@@ -53,6 +53,7 @@ pub fn run(a: &Args) -> Result<()> {
             );
         } else if new != old {
             return Err(Error {
+                field: None,
                 kind: crate::error::ErrorKind::TestFailed,
                 message: format!(
                     "{}: the generated block is out of date; run `psoc validate --update-doc {}`",

@@ -108,7 +108,7 @@ pub fn run(cfg: &DemoConfig, out: &Path) -> Result<PathBuf> {
         archs.push((m, origin));
     }
     if archs.is_empty() {
-        return Err(Error::bad_input("--hw: give at least one architecture file"));
+        return Err(Error::in_field("hw", "give at least one architecture file"));
     }
     let mut s = String::from("# psoc: the whole story on the shipped architectures\n\n");
     let _ = writeln!(

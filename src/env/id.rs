@@ -33,10 +33,10 @@ impl FromStr for EnvId {
     type Err = Error;
     fn from_str(s: &str) -> Result<EnvId> {
         TASKS.iter().find(|t| **t == s).map(|t| EnvId(t)).ok_or_else(|| {
-            Error::bad_input(format!(
-                "field `env`: unknown environment `{s}`; valid: {}",
-                TASKS.join(", ")
-            ))
+            Error::in_field(
+                "env",
+                format!("unknown environment `{s}`; valid: {}", TASKS.join(", ")),
+            )
         })
     }
 }

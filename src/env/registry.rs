@@ -46,7 +46,10 @@ pub fn make_task(name: &str) -> Result<Box<dyn Env + Send>> {
     if name == pendulum::NAME {
         return Ok(Box::new(Pendulum::new(0)));
     }
-    make(name).map_err(|e| e.context(format!("--env (valid: {})", TASKS.join(", "))))
+    make(name).map_err(|e| Error {
+        kind: e.kind,
+        ..Error::in_field("env", format!("{} (valid: {})", e.message, TASKS.join(", ")))
+    })
 }
 
 fn unknown_env(name: &str) -> Error {

@@ -335,16 +335,19 @@ pub struct BayesEpp {
 /// Run `samples` samples of `net` on `model` and on its software baseline, both from `seed`.
 pub fn evaluate(model: &HwModel, net: &Net, cost: SamplerCost, samples: u64, seed: u64) -> Result<BayesEpp> {
     if samples == 0 || samples > 1 << 32 {
-        return Err(Error::out_of_range("--samples", samples, "[1, 2^32]"));
+        return Err(Error::out_of_range("samples", samples, "[1, 2^32]"));
     }
     if cost.node_cycles + cost.sample_cycles == 0
         || cost.node_cycles > 1 << 30
         || cost.sample_cycles > 1 << 30
     {
-        return Err(Error::bad_input(format!(
-            "--node-cycles {} / --sample-cycles {}: valid: each in [0, 2^30], not both 0",
-            cost.node_cycles, cost.sample_cycles
-        )));
+        return Err(Error::in_field(
+            "node_cycles",
+            format!(
+                "{} / --sample-cycles {}: valid: each in [0, 2^30], not both 0",
+                cost.node_cycles, cost.sample_cycles
+            ),
+        ));
     }
     let ps = net.distinct_probabilities();
     if ps.is_empty() {

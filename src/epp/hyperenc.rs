@@ -88,7 +88,7 @@ impl HyperencParams {
     /// Every flag in its range; errors name the flag, the value and the range.
     pub fn validate(&self) -> Result<()> {
         check_range(
-            "--message-bits",
+            "message_bits",
             self.message_bits,
             1,
             MAX_MESSAGE_BITS,
@@ -98,25 +98,28 @@ impl HyperencParams {
             || !self.string_bits.is_power_of_two()
         {
             return Err(Error::out_of_range(
-                "--string-bits",
+                "string_bits",
                 self.string_bits,
                 "a power of two in [2^6, 2^26]",
             ));
         }
-        check_range("--taps", self.taps, 1, MAX_TAPS, &format!("[1, {MAX_TAPS}]"))?;
+        check_range("taps", self.taps, 1, MAX_TAPS, &format!("[1, {MAX_TAPS}]"))?;
         if self.message_bits * self.taps > MAX_TAP_READS {
-            return Err(Error::bad_input(format!(
-                "--message-bits {} × --taps {} = {}: valid: at most 2^30 = {MAX_TAP_READS}",
-                self.message_bits,
-                self.taps,
-                self.message_bits * self.taps
-            )));
+            return Err(Error::in_field(
+                "message_bits",
+                format!(
+                    "{} × taps {} = {}: valid: at most 2^30 = {MAX_TAP_READS}",
+                    self.message_bits,
+                    self.taps,
+                    self.message_bits * self.taps
+                ),
+            ));
         }
-        check_range("--tap-cycles", self.tap_cycles, 0, MAX_CYCLES, "[0, 2^20]")?;
+        check_range("tap_cycles", self.tap_cycles, 0, MAX_CYCLES, "[0, 2^20]")?;
         if !(self.raw_p.is_finite() && self.raw_p > 0.5 && self.raw_p < 1.0) {
-            return Err(Error::out_of_range("--raw-p", self.raw_p, "(0.5, 1)"));
+            return Err(Error::out_of_range("raw_p", self.raw_p, "(0.5, 1)"));
         }
-        check_range("--pair-cycles", self.pair_cycles, 0, MAX_PAIR_CYCLES, "[0, 2^10]")
+        check_range("pair_cycles", self.pair_cycles, 0, MAX_PAIR_CYCLES, "[0, 2^10]")
     }
 
     /// log₂ n: bits per key position.
@@ -503,28 +506,28 @@ mod tests {
                     string_bits: 3000,
                     ..HyperencParams::default()
                 },
-                "--string-bits",
+                "string_bits",
             ),
             (
                 HyperencParams {
                     raw_p: 0.5,
                     ..HyperencParams::default()
                 },
-                "--raw-p",
+                "raw_p",
             ),
             (
                 HyperencParams {
                     taps: 0,
                     ..HyperencParams::default()
                 },
-                "--taps",
+                "taps",
             ),
             (
                 HyperencParams {
                     message_bits: 1 << 25,
                     ..HyperencParams::default()
                 },
-                "--message-bits",
+                "message_bits",
             ),
         ]);
     }

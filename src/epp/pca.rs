@@ -67,25 +67,28 @@ impl PcaParams {
     /// Every flag in its range; errors name the flag, the value and the range.
     pub fn validate(&self) -> Result<()> {
         check_range(
-            "--size",
+            "size",
             self.size,
             MIN_SIZE,
             MAX_SIZE,
             &format!("[{MIN_SIZE}, {MAX_SIZE}]"),
         )?;
-        check_range("--steps", self.steps, 1, MAX_STEPS, &format!("[1, {MAX_STEPS}]"))?;
+        check_range("steps", self.steps, 1, MAX_STEPS, &format!("[1, {MAX_STEPS}]"))?;
         let updates = self.size * self.size * self.steps;
         if updates > MAX_CELL_UPDATES {
-            return Err(Error::bad_input(format!(
-                "--size {}² × --steps {} = {updates} cell updates: valid: at most 2^28 = {MAX_CELL_UPDATES}",
-                self.size, self.steps
-            )));
+            return Err(Error::in_field(
+                "size",
+                format!(
+                    "{}² × steps {} = {updates} cell updates: valid: at most 2^28 = {MAX_CELL_UPDATES}",
+                    self.size, self.steps
+                ),
+            ));
         }
         if !(self.noise.is_finite() && self.noise > 0.0 && self.noise < 0.5) {
-            return Err(Error::out_of_range("--noise", self.noise, "(0, 0.5)"));
+            return Err(Error::out_of_range("noise", self.noise, "(0, 0.5)"));
         }
-        check_range("--cell-cycles", self.cell_cycles, 0, MAX_CYCLES, "[0, 2^20]")?;
-        check_range("--step-cycles", self.step_cycles, 0, MAX_CYCLES, "[0, 2^20]")
+        check_range("cell_cycles", self.cell_cycles, 0, MAX_CYCLES, "[0, 2^20]")?;
+        check_range("step_cycles", self.step_cycles, 0, MAX_CYCLES, "[0, 2^20]")
     }
 }
 
@@ -351,21 +354,21 @@ mod tests {
                     size: 3,
                     ..PcaParams::default()
                 },
-                "--size",
+                "size",
             ),
             (
                 PcaParams {
                     steps: 0,
                     ..PcaParams::default()
                 },
-                "--steps",
+                "steps",
             ),
             (
                 PcaParams {
                     noise: 0.5,
                     ..PcaParams::default()
                 },
-                "--noise",
+                "noise",
             ),
             (
                 PcaParams {
@@ -373,7 +376,7 @@ mod tests {
                     steps: 257,
                     ..PcaParams::default()
                 },
-                "--steps",
+                "steps",
             ),
         ]);
     }

@@ -101,7 +101,7 @@ impl RnnParams {
     /// Every flag in its range; errors name the flag, the value and the range.
     pub fn validate(&self) -> Result<()> {
         check_range(
-            "--neurons",
+            "neurons",
             self.neurons,
             2,
             MAX_NEURONS,
@@ -109,29 +109,32 @@ impl RnnParams {
         )?;
         let dmax = MAX_DEGREE.min(self.neurons - 1);
         check_range(
-            "--degree",
+            "degree",
             self.degree,
             1,
             dmax,
             &format!("[1, min({MAX_DEGREE}, --neurons − 1)] = [1, {dmax}]"),
         )?;
         check_range(
-            "--restarts",
+            "restarts",
             self.restarts,
             1,
             MAX_RESTARTS,
             &format!("[1, {MAX_RESTARTS}]"),
         )?;
         if self.restarts * self.neurons > MAX_RESTART_NEURONS {
-            return Err(Error::bad_input(format!(
-                "--restarts {} × --neurons {} = {}: valid: at most 2^28 = {MAX_RESTART_NEURONS}",
-                self.restarts,
-                self.neurons,
-                self.restarts * self.neurons
-            )));
+            return Err(Error::in_field(
+                "restarts",
+                format!(
+                    "{} × neurons {} = {}: valid: at most 2^28 = {MAX_RESTART_NEURONS}",
+                    self.restarts,
+                    self.neurons,
+                    self.restarts * self.neurons
+                ),
+            ));
         }
         check_range(
-            "--max-sweeps",
+            "max_sweeps",
             self.max_sweeps,
             1,
             MAX_SWEEPS,
@@ -139,20 +142,20 @@ impl RnnParams {
         )?;
         if !(self.fire_rate.is_finite() && self.fire_rate > 0.0 && self.fire_rate <= MAX_FIRE_RATE) {
             return Err(Error::out_of_range(
-                "--fire-rate",
+                "fire_rate",
                 self.fire_rate,
                 &format!("(0, {MAX_FIRE_RATE}]"),
             ));
         }
         if self.levels < 2 || self.levels > MAX_LEVELS || self.levels % 2 == 1 {
             return Err(Error::out_of_range(
-                "--levels",
+                "levels",
                 self.levels,
                 &format!("an even number in [2, {MAX_LEVELS}] (an odd L would put a level at 1/2)"),
             ));
         }
-        check_range("--neuron-cycles", self.neuron_cycles, 0, MAX_CYCLES, "[0, 2^20]")?;
-        check_range("--edge-cycles", self.edge_cycles, 0, MAX_CYCLES, "[0, 2^20]")
+        check_range("neuron_cycles", self.neuron_cycles, 0, MAX_CYCLES, "[0, 2^20]")?;
+        check_range("edge_cycles", self.edge_cycles, 0, MAX_CYCLES, "[0, 2^20]")
     }
 
     /// The graph's edges, round(N·D/2).
@@ -635,42 +638,42 @@ mod tests {
                     neurons: 1,
                     ..RnnParams::default()
                 },
-                "--neurons",
+                "neurons",
             ),
             (
                 RnnParams {
                     degree: 0,
                     ..RnnParams::default()
                 },
-                "--degree",
+                "degree",
             ),
             (
                 RnnParams {
                     levels: 9,
                     ..RnnParams::default()
                 },
-                "--levels",
+                "levels",
             ),
             (
                 RnnParams {
                     fire_rate: f64::NAN,
                     ..RnnParams::default()
                 },
-                "--fire-rate",
+                "fire_rate",
             ),
             (
                 RnnParams {
                     max_sweeps: 0,
                     ..RnnParams::default()
                 },
-                "--max-sweeps",
+                "max_sweeps",
             ),
             (
                 RnnParams {
                     edge_cycles: 1 << 21,
                     ..RnnParams::default()
                 },
-                "--edge-cycles",
+                "edge_cycles",
             ),
         ]);
     }

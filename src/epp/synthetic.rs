@@ -51,14 +51,14 @@ impl Workload {
     /// Check the ranges (`--requests` [1, 2^32], `--bits` [1, 2^24], `--host-cycles` [1, 2^40]).
     pub fn validate(&self) -> Result<()> {
         if !(1..=MAX_REQUESTS).contains(&self.requests) {
-            return Err(Error::out_of_range("--requests", self.requests, "[1, 2^32]"));
+            return Err(Error::out_of_range("requests", self.requests, "[1, 2^32]"));
         }
         if !(1..=MAX_BITS).contains(&self.bits_per_request) {
-            return Err(Error::out_of_range("--bits", self.bits_per_request, "[1, 2^24]"));
+            return Err(Error::out_of_range("bits", self.bits_per_request, "[1, 2^24]"));
         }
         if !(1..=MAX_HOST_CYCLES).contains(&self.host_cycles_per_request) {
             return Err(Error::out_of_range(
-                "--host-cycles",
+                "host_cycles",
                 self.host_cycles_per_request,
                 "[1, 2^40]",
             ));
@@ -147,13 +147,13 @@ pub fn evaluate(model: &HwModel, w: &Workload, keep_p: Option<f64>, seed: u64) -
 /// included).
 pub fn flux_grid(min: f64, max: f64, per_decade: u32) -> Result<Vec<f64>> {
     if !(min.is_finite() && min > 0.0) {
-        return Err(Error::out_of_range("--flux-min", min, "(0, --flux-max)"));
+        return Err(Error::out_of_range("flux_min", min, "(0, flux_max)"));
     }
     if !(max.is_finite() && max > min && max <= 1e6) {
-        return Err(Error::out_of_range("--flux-max", max, "(--flux-min, 1e6]"));
+        return Err(Error::out_of_range("flux_max", max, "(flux_min, 1e6]"));
     }
     if !(1..=100).contains(&per_decade) {
-        return Err(Error::out_of_range("--flux-per-decade", per_decade, "[1, 100]"));
+        return Err(Error::out_of_range("flux_per_decade", per_decade, "[1, 100]"));
     }
     let decades = (max / min).log10();
     let n = (decades * per_decade as f64).round().max(1.0) as usize;
@@ -205,10 +205,13 @@ pub fn sweep(
     for &f in fluxes {
         let hf = (bits as f64 / f).round();
         if !(hf <= MAX_HOST_CYCLES as f64) {
-            return Err(Error::bad_input(format!(
-                "--flux-min: flux {f:e} with B = {bits} bits needs H = {hf:e} host cycles per request; valid: H ≤ 2^40, i.e. flux ≥ {:e}",
-                bits as f64 / MAX_HOST_CYCLES as f64
-            )));
+            return Err(Error::in_field(
+                "flux_min",
+                format!(
+                    "flux {f:e} with B = {bits} bits needs H = {hf:e} host cycles per request; valid: H ≤ 2^40, i.e. flux ≥ {:e}",
+                    bits as f64 / MAX_HOST_CYCLES as f64
+                ),
+            ));
         }
         let h = (hf as u64).max(1);
         let w = Workload {

@@ -120,12 +120,12 @@ impl VersusReport {
             }
         }
         if fluxes.is_empty() || fluxes.len() > 64 {
-            return Err(Error::out_of_range("--flux", fluxes.len(), "1 to 64 values"));
+            return Err(Error::out_of_range("flux", fluxes.len(), "1 to 64 values"));
         }
         let mut rows = Vec::with_capacity(fluxes.len());
         for &f in fluxes {
             if !(f.is_finite() && (1e-6..=BITS_PER_REQUEST as f64).contains(&f)) {
-                return Err(Error::out_of_range("--flux", f, "[1e-6, 32] bits per host cycle"));
+                return Err(Error::out_of_range("flux", f, "[1e-6, 32] bits per host cycle"));
             }
             let w = Workload {
                 requests: REQUESTS,

@@ -97,24 +97,27 @@ pub struct RunReport {
 /// Check a configuration's ranges (messages name the option).
 pub fn validate(cfg: &RunConfig) -> Result<()> {
     if cfg.layers.len() < 2 || cfg.layers.len() > MAX_LAYERS {
-        return Err(Error::bad_input(format!(
-            "--layers: {} widths given; valid: 2 to {MAX_LAYERS} (input, hidden…, output)",
-            cfg.layers.len()
-        )));
+        return Err(Error::in_field(
+            "layers",
+            format!(
+                "{} widths given; valid: 2 to {MAX_LAYERS} (input, hidden…, output)",
+                cfg.layers.len()
+            ),
+        ));
     }
     if let Some(w) = cfg.layers.iter().find(|&&w| w == 0 || w > MAX_WIDTH) {
         return Err(Error::out_of_range(
-            "--layers",
+            "layers",
             w,
             &format!("widths in [1, {MAX_WIDTH}]"),
         ));
     }
     if !(cfg.keep > 0.0 && cfg.keep <= 1.0) {
-        return Err(Error::out_of_range("--keep", cfg.keep, "(0, 1]"));
+        return Err(Error::out_of_range("keep", cfg.keep, "(0, 1]"));
     }
     if !(1..=MAX_FORWARDS).contains(&cfg.forwards) {
         return Err(Error::out_of_range(
-            "--forwards",
+            "forwards",
             cfg.forwards,
             &format!("[1, {MAX_FORWARDS}]"),
         ));

@@ -70,10 +70,13 @@ pub fn open_source(a: &OpenSpec) -> Result<OpenedSource> {
             if let Some(l) = a.lanes
                 && l != lanes
             {
-                return Err(Error::bad_input(format!(
-                    "--lanes: value {l} disagrees with {} (mask_generator.lanes = {lanes}); omit --lanes with --hw",
-                    path.display()
-                )));
+                return Err(Error::in_field(
+                    "lanes",
+                    format!(
+                        "value {l} disagrees with {} (mask_generator.lanes = {lanes}); omit --lanes with --hw",
+                        path.display()
+                    ),
+                ));
             }
             let params = serde_json::json!({
                 "source": "hardware",
@@ -103,17 +106,17 @@ pub fn open_source(a: &OpenSpec) -> Result<OpenedSource> {
         None => {
             let keep = a
                 .keep
-                .ok_or_else(|| Error::bad_input("--keep: required with --ideal (range (0, 1])"))?;
+                .ok_or_else(|| Error::in_field("keep", "required with --ideal (range (0, 1])"))?;
             let lanes = a.lanes.unwrap_or(1);
             if !(1..=crate::hw::MAX_LANES).contains(&lanes) {
                 return Err(Error::out_of_range(
-                    "--lanes",
+                    "lanes",
                     lanes,
                     &format!("[1, {}]", crate::hw::MAX_LANES),
                 ));
             }
             let src = Ideal::with_stream(keep.get(), a.precision_bits, a.seed, StreamId::default())
-                .map_err(|e| e.context("--ideal"))?;
+                .map_err(|e| e.context("the ideal source"))?;
             let params = serde_json::json!({
                 "source": "ideal",
                 "generator": "xoshiro256++ x8 lock-step, bit-sliced Bernoulli",
@@ -147,18 +150,24 @@ fn open_trace(a: &OpenSpec, path: &Path, wrap: bool) -> Result<OpenedSource> {
     if let Some(l) = a.lanes
         && l != h.lanes
     {
-        return Err(Error::bad_input(format!(
-            "--lanes: value {l} disagrees with {} (recorded with {} lanes); omit --lanes with --replay",
-            path.display(),
-            h.lanes
-        )));
+        return Err(Error::in_field(
+            "lanes",
+            format!(
+                "value {l} disagrees with {} (recorded with {} lanes); omit --lanes with --replay",
+                path.display(),
+                h.lanes
+            ),
+        ));
     }
     if a.keep.is_some() {
-        return Err(Error::bad_input(format!(
-            "--keep: a replayed trace has its own keep p ({} in {}); to test its bits against another p, use `psoc masks analyze FILE --keep P`",
-            h.keep_p,
-            path.display()
-        )));
+        return Err(Error::in_field(
+            "keep",
+            format!(
+                "a replayed trace has its own keep p ({} in {}); to test its bits against another p, use `psoc masks analyze FILE --keep P`",
+                h.keep_p,
+                path.display()
+            ),
+        ));
     }
     Ok(OpenedSource {
         lanes: h.lanes,
@@ -170,15 +179,16 @@ fn open_trace(a: &OpenSpec, path: &Path, wrap: bool) -> Result<OpenedSource> {
 pub fn check_bits(bits: u64, lanes: u32, max: u64, what: &str) -> Result<()> {
     if bits == 0 || bits > max {
         return Err(Error::out_of_range(
-            "--bits",
+            "bits",
             bits,
             &format!("[1, {max}] for {what}"),
         ));
     }
     if !bits.is_multiple_of(u64::from(lanes)) {
-        return Err(Error::bad_input(format!(
-            "--bits: value {bits} is not a multiple of the lane count {lanes}"
-        )));
+        return Err(Error::in_field(
+            "bits",
+            format!("value {bits} is not a multiple of the lane count {lanes}"),
+        ));
     }
     Ok(())
 }

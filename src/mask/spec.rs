@@ -41,10 +41,9 @@ impl SourceSpec {
         match self {
             SourceSpec::Trace { path, .. } => Ok(SourceSpec::Trace { path, wrap }),
             other if !wrap => Ok(other),
-            other => Err(Error::field(
+            other => Err(Error::in_field(
                 "wrap",
-                format_args!("on with source `{other}`"),
-                "only a trace source (trace:FILE) can start over",
+                format!("only a trace source (trace:FILE) can start over; `{other}` is not one"),
             )),
         }
     }
@@ -82,9 +81,10 @@ impl FromStr for SourceSpec {
         } else if let Some(f) = s.strip_prefix("trace:").filter(|f| !f.is_empty()) {
             Ok(SourceSpec::trace(f))
         } else {
-            Err(Error::bad_input(format!(
-                "field `masks`: `{s}` is not valid; valid: {SOURCE_GRAMMAR}"
-            )))
+            Err(Error::in_field(
+                "masks",
+                format!("`{s}` is not valid; valid: {SOURCE_GRAMMAR}"),
+            ))
         }
     }
 }

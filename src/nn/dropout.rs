@@ -105,11 +105,14 @@ impl DropoutAt {
     /// naming the field `dropout_at` for a position the network does not have.
     pub fn positions(&self, n_hidden: usize) -> Result<Vec<usize>> {
         match self.0.iter().find(|&&k| k > n_hidden) {
-            Some(&k) => Err(Error::bad_input(format!(
-                "field `dropout_at`: `{}` is not a position of a network with {n_hidden} hidden layer(s); valid: {}",
-                position_name(k),
-                valid_names(n_hidden)
-            ))),
+            Some(&k) => Err(Error::in_field(
+                "dropout_at",
+                format!(
+                    "`{}` is not a position of a network with {n_hidden} hidden layer(s); valid: {}",
+                    position_name(k),
+                    valid_names(n_hidden)
+                ),
+            )),
             None => Ok(self.0.clone()),
         }
     }
@@ -134,15 +137,19 @@ impl FromStr for DropoutAt {
             };
             match k {
                 Some(k) if out.contains(&k) => {
-                    return Err(Error::bad_input(format!(
-                        "field `dropout_at`: position `{name}` is given twice"
-                    )));
+                    return Err(Error::in_field(
+                        "dropout_at",
+                        format!("position `{name}` is given twice"),
+                    ));
                 }
                 Some(k) => out.push(k),
                 None => {
-                    return Err(Error::bad_input(format!(
-                        "field `dropout_at`: `{name}` is not a position; valid: none, or a comma list of input, hidden1, hidden2, …"
-                    )));
+                    return Err(Error::in_field(
+                        "dropout_at",
+                        format!(
+                            "`{name}` is not a position; valid: none, or a comma list of input, hidden1, hidden2, …"
+                        ),
+                    ));
                 }
             }
         }

@@ -225,10 +225,13 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
         for c in &f.comparisons {
             let (a, b) = (&scores[c.arm], &scores[c.reference]);
             if a.len() < 2 || b.len() < 2 {
-                return Err(Error::bad_input(format!(
-                    "--pilot: family {}: {} or {} has fewer than two pilot runs; name a pilot grid that ran them",
-                    f.spec.name, lay.labels[c.arm], lay.labels[c.reference]
-                )));
+                return Err(Error::in_field(
+                    "pilot",
+                    format!(
+                        "family {}: {} or {} has fewer than two pilot runs; name a pilot grid that ran them",
+                        f.spec.name, lay.labels[c.arm], lay.labels[c.reference]
+                    ),
+                ));
             }
             let va: Vec<f64> = a.values().copied().collect();
             let vb: Vec<f64> = b.values().copied().collect();

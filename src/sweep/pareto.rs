@@ -109,10 +109,10 @@ pub fn dominated_by(points: &[(f64, f64)], tol: f64) -> Vec<Vec<usize>> {
 /// Check the study's own arguments (before any report is written).
 pub fn check_args(forwards: u64, tol: f64) -> Result<()> {
     if !(1..=10_000_000).contains(&forwards) {
-        return Err(Error::out_of_range("--forwards", forwards, "[1, 10000000]"));
+        return Err(Error::out_of_range("forwards", forwards, "[1, 10000000]"));
     }
     if !(0.0..=0.5).contains(&tol) {
-        return Err(Error::out_of_range("--front-tolerance", tol, "[0, 0.5]"));
+        return Err(Error::out_of_range("front_tolerance", tol, "[0, 0.5]"));
     }
     Ok(())
 }
@@ -162,7 +162,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
         });
     }
     if points.is_empty() {
-        return Err(Error::bad_input("--study pareto: no setting has a finished run"));
+        return Err(Error::in_field("study", "pareto: no setting has a finished run"));
     }
     let acting: Vec<(f64, f64)> = points
         .iter()

@@ -54,9 +54,12 @@ impl Protocol {
         };
         for part in s.split(',').filter(|x| !x.is_empty()) {
             let bad = || {
-                Error::bad_input(format!(
-                    "--protocol `{s}`: `{part}` is not valid; valid: every=K, last=M, episodes=E or steps=S (whole numbers, E and S ≥ 1)"
-                ))
+                Error::in_field(
+                    "protocol",
+                    format!(
+                        "`{s}`: `{part}` is not valid; valid: every=K, last=M, episodes=E or steps=S (whole numbers, E and S ≥ 1)"
+                    ),
+                )
             };
             let (k, v) = part.split_once('=').ok_or_else(bad)?;
             let v: usize = v.trim().parse().map_err(|_| bad())?;
@@ -69,14 +72,16 @@ impl Protocol {
             }
         }
         if p.episodes.is_some() && p.steps.is_some() {
-            return Err(Error::bad_input(format!(
-                "--protocol `{s}`: give episodes or steps, not both"
-            )));
+            return Err(Error::in_field(
+                "protocol",
+                format!("`{s}`: give episodes or steps, not both"),
+            ));
         }
         if p.every == 0 && p.last == 0 {
-            return Err(Error::bad_input(format!(
-                "--protocol `{s}`: evaluates no epoch; give every ≥ 1 or last ≥ 1"
-            )));
+            return Err(Error::in_field(
+                "protocol",
+                format!("`{s}`: evaluates no epoch; give every ≥ 1 or last ≥ 1"),
+            ));
         }
         Ok(p)
     }
@@ -207,10 +212,13 @@ fn score(c: &Curve, p: &Protocol, m: Metric, max_episode_steps: f64) -> Result<S
     let mut added = 0.0;
     if p.episodes.is_some() || p.steps.is_some() {
         let sd = c.sd.as_ref().ok_or_else(|| {
-            Error::bad_input(format!(
-                "--protocol {}: the runs have no spread column for `episodes` or `steps`",
-                p.label()
-            ))
+            Error::in_field(
+                "protocol",
+                format!(
+                    "{}: the runs have no spread column for `episodes` or `steps`",
+                    p.label()
+                ),
+            )
         })?;
         for &i in &used_epochs {
             let trajs = c.trajs.as_ref().map(|t| t[i]);
@@ -324,7 +332,7 @@ pub fn analyze(
     max_episode_steps: f64,
 ) -> Result<Pilot> {
     if !(delta_fraction > 0.0 && delta_fraction.is_finite()) {
-        return Err(Error::out_of_range("--delta-fraction", delta_fraction, "> 0"));
+        return Err(Error::out_of_range("delta_fraction", delta_fraction, "> 0"));
     }
     let mut rows = Vec::new();
     for src in sources {

@@ -61,13 +61,13 @@ pub fn plan_seeds(
     power: f64,
 ) -> Result<Power> {
     if !(delta.is_finite() && delta > 0.0) {
-        return Err(Error::out_of_range("--delta", delta, "> 0, finite"));
+        return Err(Error::out_of_range("delta", delta, "> 0, finite"));
     }
     if !(alpha > 0.0 && alpha < 0.5) {
-        return Err(Error::out_of_range("--alpha", alpha, "(0, 0.5)"));
+        return Err(Error::out_of_range("alpha", alpha, "(0, 0.5)"));
     }
     if !(power > 0.0 && power < 1.0) {
-        return Err(Error::out_of_range("--power", power, "(0, 1)"));
+        return Err(Error::out_of_range("power", power, "(0, 1)"));
     }
     let scores: Vec<Vec<f64>> = settings
         .iter()

@@ -145,7 +145,7 @@ fn mean(v: &[f64]) -> f64 {
 /// Analyse `settings`; `control` is the index of the control setting, if any.
 pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last: usize) -> Result<Report> {
     if last == 0 {
-        return Err(Error::out_of_range("--last", 0, ">= 1"));
+        return Err(Error::out_of_range("last", 0, ">= 1"));
     }
     let mut rows = Vec::new();
     let mut curves = Vec::new();
@@ -231,15 +231,18 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
 pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<Setting>, Option<usize>)> {
     for (k, _) in control {
         if !plan.axes.contains(k) || k == "seed" {
-            return Err(Error::bad_input(format!(
-                "--control: `{k}` is not an axis of this sweep; valid: {}",
-                plan.axes
-                    .iter()
-                    .filter(|a| *a != "seed")
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
+            return Err(Error::in_field(
+                "control",
+                format!(
+                    "`{k}` is not an axis of this sweep; valid: {}",
+                    plan.axes
+                        .iter()
+                        .filter(|a| *a != "seed")
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
         }
     }
     let mut keys: Vec<Vec<(String, serde_json::Value)>> = Vec::new();
@@ -298,21 +301,24 @@ pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<S
         match hits.as_slice() {
             [i] => Some(*i),
             [] => {
-                return Err(Error::bad_input(format!(
-                    "--control {}: matches no setting",
-                    spec.join(",")
-                )));
+                return Err(Error::in_field(
+                    "control",
+                    format!("{}: matches no setting", spec.join(",")),
+                ));
             }
             many => {
-                return Err(Error::bad_input(format!(
-                    "--control {}: matches {} settings ({}); name more axes",
-                    spec.join(","),
-                    many.len(),
-                    many.iter()
-                        .map(|&i| settings[i].label.clone())
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                )));
+                return Err(Error::in_field(
+                    "control",
+                    format!(
+                        "{}: matches {} settings ({}); name more axes",
+                        spec.join(","),
+                        many.len(),
+                        many.iter()
+                            .map(|&i| settings[i].label.clone())
+                            .collect::<Vec<_>>()
+                            .join("; ")
+                    ),
+                ));
             }
         }
     };
@@ -327,15 +333,18 @@ pub fn facets(plan: &Plan, by: Option<&str>) -> Result<Vec<(String, Plan)>> {
         return Ok(vec![(String::new(), plan.clone())]);
     };
     if !plan.axes.iter().any(|a| a == axis) || axis == "seed" {
-        return Err(Error::bad_input(format!(
-            "--by: `{axis}` is not an axis of this sweep; valid: {}",
-            plan.axes
-                .iter()
-                .filter(|a| *a != "seed")
-                .cloned()
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(Error::in_field(
+            "by",
+            format!(
+                "`{axis}` is not an axis of this sweep; valid: {}",
+                plan.axes
+                    .iter()
+                    .filter(|a| *a != "seed")
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
     }
     let text = |r: &super::plan::Run| {
         r.assignment

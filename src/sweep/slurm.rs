@@ -47,9 +47,10 @@ fn check_time(t: &str) -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::bad_input(format!(
-            "--time: `{t}` is not valid; valid: HH:MM:SS, D-HH:MM:SS or minutes"
-        )))
+        Err(Error::in_field(
+            "time",
+            format!("`{t}` is not valid; valid: HH:MM:SS, D-HH:MM:SS or minutes"),
+        ))
     }
 }
 
@@ -71,16 +72,17 @@ pub fn write_script(plan: &Plan, opt: &SlurmOptions, exe: &Path) -> Result<Optio
         check_time(t)?;
     }
     if opt.cpus_per_task == Some(0) {
-        return Err(Error::out_of_range("--cpus-per-task", 0, ">= 1"));
+        return Err(Error::out_of_range("cpus_per_task", 0, ">= 1"));
     }
     if opt.max_parallel == Some(0) {
-        return Err(Error::out_of_range("--max-parallel", 0, ">= 1"));
+        return Err(Error::out_of_range("max_parallel", 0, ">= 1"));
     }
     for a in &opt.sbatch_args {
         if !a.starts_with('-') || a.contains('\n') {
-            return Err(Error::bad_input(format!(
-                "--sbatch-arg: `{a}` is not valid; valid: one sbatch option such as --mem=4G"
-            )));
+            return Err(Error::in_field(
+                "sbatch_arg",
+                format!("`{a}` is not valid; valid: one sbatch option such as --mem=4G"),
+            ));
         }
     }
     // A decision grid: take the looks whose runs are done, then only the runs the next look

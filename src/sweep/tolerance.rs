@@ -253,7 +253,7 @@ fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<Batte
     }
     let first = reports
         .first()
-        .ok_or_else(|| Error::out_of_range("--battery-streams", 0, "[1, 100]"))?;
+        .ok_or_else(|| Error::out_of_range("battery_streams", 0, "[1, 100]"))?;
     let mut test_failures: Vec<(String, usize)> = Vec::new();
     for t in reports
         .iter()
@@ -340,17 +340,17 @@ pub fn findings(levels: &[Level]) -> Vec<Finding> {
 /// battery's α and the number of streams.
 pub fn check_args(bits: u64, alpha: f64, streams: usize) -> Result<()> {
     if !(1..=100).contains(&streams) {
-        return Err(Error::out_of_range("--battery-streams", streams, "[1, 100]"));
+        return Err(Error::out_of_range("battery_streams", streams, "[1, 100]"));
     }
     if !(1024..=quality::MAX_BITS).contains(&bits) {
         return Err(Error::out_of_range(
-            "--battery-bits",
+            "battery_bits",
             bits,
             &format!("[1024, {}]", quality::MAX_BITS),
         ));
     }
     if !(alpha > 0.0 && alpha <= 0.5) {
-        return Err(Error::out_of_range("--battery-alpha", alpha, "(0, 0.5]"));
+        return Err(Error::out_of_range("battery_alpha", alpha, "(0, 0.5]"));
     }
     Ok(())
 }
@@ -401,8 +401,9 @@ pub fn study(
         });
     }
     if levels.is_empty() {
-        return Err(Error::bad_input(
-            "--study tolerance: no setting has a finished run",
+        return Err(Error::in_field(
+            "study",
+            "tolerance: no setting has a finished run",
         ));
     }
     let mut crosstab = [[0usize; 2]; 3];

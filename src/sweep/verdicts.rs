@@ -446,7 +446,7 @@ impl Decided {
 /// report's control: every setting compared with the control at α = 0.05.
 pub fn adhoc_design(column: &str, metric: Metric, delta: f64) -> Result<Decision> {
     if !(delta.is_finite() && delta > 0.0) {
-        return Err(Error::out_of_range("--delta", delta, "> 0, finite"));
+        return Err(Error::out_of_range("delta", delta, "> 0, finite"));
     }
     Ok(Decision {
         column: column.to_string(),

@@ -75,7 +75,7 @@ impl PolicyEval {
 pub fn evaluate_policy(policy: &RunPolicy, settings: &EvalSettings) -> Result<PolicyEval> {
     if !(1..=MAX_EPISODES).contains(&settings.episodes) {
         return Err(Error::out_of_range(
-            "--episodes",
+            "episodes",
             settings.episodes,
             &format!("[1, {MAX_EPISODES}]"),
         ));
@@ -86,11 +86,14 @@ pub fn evaluate_policy(policy: &RunPolicy, settings: &EvalSettings) -> Result<Po
         None => net.set_dropout(None)?,
         Some(keep) => {
             if policy.positions.is_empty() {
-                return Err(Error::bad_input(format!(
-                    "--keep {keep}: {}: field `dropout_at` = `{}`: the run's actor has no dropout positions; valid: --keep only for a run trained with dropout_at naming input or hidden layers",
-                    policy.dir.join("config.json").display(),
-                    policy.cfg.dropout_at
-                )));
+                return Err(Error::in_field(
+                    "keep",
+                    format!(
+                        "{keep}: {}: field `dropout_at` = `{}`: the run's actor has no dropout positions; valid: --keep only for a run trained with dropout_at naming input or hidden layers",
+                        policy.dir.join("config.json").display(),
+                        policy.cfg.dropout_at
+                    ),
+                ));
             }
             let mut cfg = policy.cfg.clone();
             cfg.keep = keep;

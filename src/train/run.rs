@@ -321,10 +321,8 @@ impl Run {
             && let SourceSpec::Hw(_) = plan.spec
         {
             crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep.get())).map_err(|e| {
-                e.context(format!(
-                    "--keep {} with architecture `{}`",
-                    cfg.keep, plan.model.name
-                ))
+                e.context(format!("{} with architecture `{}`", cfg.keep, plan.model.name))
+                    .in_field_context("keep")
             })?;
         }
         let init_seed = derive_seed(cfg.seed, 0, stream::INIT);

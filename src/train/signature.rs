@@ -180,20 +180,20 @@ impl Settings {
     pub fn validate(&self) -> Result<()> {
         if !(MIN_STEPS..=MAX_STEPS).contains(&self.steps) {
             return Err(Error::out_of_range(
-                "--steps",
+                "steps",
                 self.steps,
                 &format!("[{MIN_STEPS}, {MAX_STEPS}]"),
             ));
         }
         if !(MIN_PERMUTATIONS..=MAX_PERMUTATIONS).contains(&self.permutations) {
             return Err(Error::out_of_range(
-                "--permutations",
+                "permutations",
                 self.permutations,
                 &format!("[{MIN_PERMUTATIONS}, {MAX_PERMUTATIONS}]"),
             ));
         }
         if !(self.alpha > 0.0 && self.alpha <= 0.5) {
-            return Err(Error::out_of_range("--alpha", self.alpha, "(0, 0.5]"));
+            return Err(Error::out_of_range("alpha", self.alpha, "(0, 0.5]"));
         }
         Ok(())
     }
@@ -1018,8 +1018,9 @@ pub fn explore(
 ) -> Result<Exploration> {
     s.validate()?;
     if specs.is_empty() {
-        return Err(Error::bad_input(
-            "--masks: no mask source given; valid: one or more of ideal, hw:FILE, trace:FILE",
+        return Err(Error::in_field(
+            "masks",
+            "no mask source given; valid: one or more of ideal, hw:FILE, trace:FILE",
         ));
     }
     let pol = load_run(dir)?;
@@ -1039,7 +1040,7 @@ pub fn explore(
     let path = clean_path(&pol, s.steps, env_seed)?;
     let bits = pol.net.mask_bits_per_sample();
     let measure = |index: usize, spec: &str, plan: &MaskPlan| -> Result<(SourceResult, Vec<Vec<f64>>)> {
-        let ctx = |e: Error| e.context(format!("--masks {spec}"));
+        let ctx = |e: Error| e.context(spec).in_field_context("masks");
         let seed = sub_seed(s.seed, index as u64, stream::MASKS);
         let src = build_source(plan, keep, seed).map_err(ctx)?;
         let keep_p = src.keep_p();
@@ -1665,7 +1666,7 @@ mod tests {
             steps: 0,
             ..Settings::default()
         };
-        assert!(s.validate().unwrap_err().message.contains("--steps"));
+        assert!(s.validate().unwrap_err().message.contains("steps"));
         let s = Settings {
             steps: MAX_STEPS + 1,
             ..Settings::default()
@@ -1675,6 +1676,6 @@ mod tests {
             permutations: 10,
             ..Settings::default()
         };
-        assert!(s.validate().unwrap_err().message.contains("--permutations"));
+        assert!(s.validate().unwrap_err().message.contains("permutations"));
     }
 }

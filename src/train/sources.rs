@@ -24,13 +24,14 @@ use std::path::Path;
 pub fn plan_for(cfg: &TrainConfig, spec: &SourceSpec) -> Result<MaskPlan> {
     let mut c = cfg.clone();
     c.masks = spec.clone();
-    let plan = MaskPlan::new(&c).map_err(|e| e.context(format!("--masks {spec}")))?;
+    let plan = MaskPlan::new(&c).map_err(|e| e.context(spec).in_field_context("masks"))?;
     if let SourceSpec::Hw(_) = plan.spec {
         crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep.get())).map_err(|e| {
             e.context(format!(
-                "--masks {spec}: keep {} (the run's config.json) with architecture `{}`",
+                "{spec}: keep {} (the run's config.json) with architecture `{}`",
                 cfg.keep, plan.model.name
             ))
+            .in_field_context("masks")
         })?;
     }
     Ok(plan)

@@ -76,6 +76,7 @@ impl Report {
             Ok(())
         } else {
             Err(Error {
+                field: None,
                 kind: ErrorKind::TestFailed,
                 message: format!(
                     "validate: {} of {} entries that are evidence failed: {}",
