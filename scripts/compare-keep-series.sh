@@ -25,10 +25,10 @@ dirs() { # grid keep [AXIS=VALUE] -> comma-separated run folders
 }
 svg=$R/$series/report/curves_epoch${filter:+_$filter}.svg
 mkdir -p "$(dirname "$svg")"
-args=(--compare "none=$(dirs "$ideal" 1.0)")
-for k in "${keeps[@]}"; do args+=(--compare "$label-$k=$(dirs "$series" "$k" "$filter")"); done
-$PSOC train "${args[@]}" --svg "$svg"
+args=("none=$(dirs "$ideal" 1.0)")
+for k in "${keeps[@]}"; do args+=("$label-$k=$(dirs "$series" "$k" "$filter")"); done
+$PSOC train compare "${args[@]}" --svg "$svg"
 for k in "${keeps[@]}"; do
-  $PSOC train --compare "ideal-$k=$(dirs "$ideal" "$k")" --compare "$label-$k=$(dirs "$series" "$k" "$filter")" \
+  $PSOC train compare "ideal-$k=$(dirs "$ideal" "$k")" "$label-$k=$(dirs "$series" "$k" "$filter")" \
     | grep "^| \(ideal\|$label\)"
 done

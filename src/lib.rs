@@ -7,7 +7,6 @@
 
 pub mod chip;
 pub mod circuit;
-pub mod cli;
 pub mod demo;
 pub mod env;
 pub mod epp;

@@ -1,7 +1,8 @@
 //! The `psoc` command: parses arguments and hands them to the library.
 
 use clap::{CommandFactory, Parser, Subcommand};
-use psoc::cli;
+
+mod cli;
 
 #[derive(Debug, Parser)]
 #[command(

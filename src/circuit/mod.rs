@@ -6,7 +6,8 @@
 //! ([`ngspice`]) on the SKY130 models ([`process`]), reads p for each input value, the
 //! switching threshold, the delays, the supply charge and the leakage ([`characterize`]), fits
 //! the delay and energy models on some supplies and tests them on the others ([`fit`]), and
-//! writes the evidence and a `psoc-hw/1` file made from it ([`record`]).
+//! writes the evidence and a `psoc-hw/1` file made from it ([`record`]; its text report,
+//! [`record_text`]).
 //!
 //! Offers the rooms above the [`record::Characterization`] (run, read, written) and the
 //! hardware file it makes. Uses `hw` (the file format and its switch law), `physics`, `rng`
@@ -19,3 +20,4 @@ pub mod ngspice;
 pub mod noise;
 pub mod process;
 pub mod record;
+pub mod record_text;

@@ -1,12 +1,11 @@
 //! `psoc hw characterize`: characterise the PCMOS switch with ngspice on the SKY130 models and
 //! write the evidence file and the hardware file made from it (`docs/circuit.md`).
 
-use crate::circuit::characterize::{Plan, STANDARD_SUPPLIES_V};
-use crate::circuit::process::{Corner, DEFAULT_TREE};
-use crate::circuit::record::{Characterization, default_evidence_path, write_outputs};
-use crate::error::{Error, Result};
-use crate::hw::HwModel;
-use crate::report::eng;
+use psoc::circuit::characterize::{Plan, STANDARD_SUPPLIES_V};
+use psoc::circuit::process::{Corner, DEFAULT_TREE};
+use psoc::circuit::record::{Characterization, default_evidence_path, write_outputs};
+use psoc::error::{Error, Result};
+use psoc::hw::HwModel;
 use std::path::PathBuf;
 
 /// Characterise the switch at one corner: p for input 0 and 1 by Monte Carlo transients under
@@ -76,14 +75,14 @@ pub fn run(a: &Args) -> Result<()> {
         return from_evidence(a, ev);
     }
     let corner = Corner::parse(&a.corner)?;
-    crate::circuit::process::check_supplies(&a.supplies)?;
+    psoc::circuit::process::check_supplies(&a.supplies)?;
     if a.supplies.windows(2).any(|w| w[1] <= w[0]) {
         return Err(Error::bad_input("--supplies: valid: strictly increasing values"));
     }
     if !(1..=16).contains(&a.processes) {
         return Err(Error::out_of_range("--processes", a.processes, "[1, 16]"));
     }
-    crate::hw::check_keep_p("--target-p", a.target_p)?;
+    psoc::hw::check_keep_p("--target-p", a.target_p)?;
     let template = match &a.hw_out {
         Some(_) => Some(HwModel::load(&a.template)?),
         None => None,
@@ -97,7 +96,7 @@ pub fn run(a: &Args) -> Result<()> {
     }
     plan.timing.hold_s = a.hold_s;
     plan.timing.max_step_s = a.hold_s / 5.0;
-    let work = crate::circuit::characterize::work_dir(corner.lib_section());
+    let work = psoc::circuit::characterize::work_dir(corner.lib_section());
     let result = Characterization::run(&plan, &a.models, &work, a.processes);
     let c = match result {
         Ok(c) => c,
@@ -127,7 +126,7 @@ pub fn run(a: &Args) -> Result<()> {
         .clone()
         .unwrap_or_else(|| default_evidence_path(corner));
     write_outputs(&c, &evidence, hw.as_ref().map(|(p, m)| (p.as_path(), m)))?;
-    print!("{}", render(&c));
+    print!("{}", c.text());
     println!("written: {}", evidence.display());
     if let Some((p, _)) = &hw {
         println!("written: {}", p.display());
@@ -137,8 +136,8 @@ pub fn run(a: &Args) -> Result<()> {
 
 fn write_figure(a: &Args, c: &Characterization) -> Result<()> {
     if let Some(f) = &a.figure {
-        let svg = crate::circuit::record::p_figure_svg(c)?;
-        crate::report::write_atomic(f, svg.as_bytes())?;
+        let svg = psoc::circuit::record::p_figure_svg(c)?;
+        psoc::report::write_atomic(f, svg.as_bytes())?;
         println!("written: {}", f.display());
     }
     Ok(())
@@ -147,7 +146,7 @@ fn write_figure(a: &Args, c: &Characterization) -> Result<()> {
 /// `--from-evidence`: the table, the figure and the hardware file from a recorded characterisation.
 fn from_evidence(a: &Args, ev: &std::path::Path) -> Result<()> {
     let c = Characterization::load(ev)?;
-    print!("{}", render(&c));
+    print!("{}", c.text());
     if let Some(out) = &a.hw_out {
         let t = HwModel::load(&a.template)?;
         let name = a.name.clone().unwrap_or_else(|| match c.plan.corner {
@@ -155,78 +154,9 @@ fn from_evidence(a: &Args, ev: &std::path::Path) -> Result<()> {
             k => format!("pcmos-sky130-{}", k.lib_section()),
         });
         let m = c.hw_model(&t, &a.template.display().to_string(), &name, a.target_p)?;
-        let text = crate::report::pretty_json(&m)?;
-        crate::report::write_atomic(out, format!("{text}\n").as_bytes())?;
+        let text = psoc::report::pretty_json(&m)?;
+        psoc::report::write_atomic(out, format!("{text}\n").as_bytes())?;
         println!("written: {}", out.display());
     }
     write_figure(a, &c)
-}
-
-/// The characterisation as a table, one supply per line.
-pub fn render(c: &Characterization) -> String {
-    let mut s = format!(
-        "SKY130 {} corner, {} °C, σ = {} V at the input, noise bandwidth {}, {} samples per supply and input, seed {}; {}, sky130 {}\n",
-        c.plan.corner.lib_section(),
-        c.plan.temperature_c,
-        c.plan.sigma_v,
-        eng(0.5 / c.plan.timing.hold_s, "Hz"),
-        c.plan.samples,
-        c.plan.seed,
-        c.tools.ngspice_version,
-        c.tools.model_package_version
-    );
-    s.push_str(
-        "  Vdd     V_M      input 0: p [95% CI]  law   V_M-law | input 1: p [95% CI]  law   V_M-law | t_d       E_sw       P_leak\n",
-    );
-    for p in &c.measured.points {
-        let f = |i: usize| {
-            let r = &p.inputs[i];
-            format!(
-                "{:.4} [{:.4}, {:.4}] {:.4} {:.4}",
-                r.p, r.p_lower, r.p_upper, r.p_law, r.p_threshold_law
-            )
-        };
-        s.push_str(&format!(
-            "  {:<6}  {:.4}  {} | {} | {:<9} {:<10} {}\n",
-            p.vdd_v,
-            p.switching_threshold_v,
-            f(0),
-            f(1),
-            eng(p.delay_s, "s"),
-            eng(p.switching_energy_j, "J"),
-            eng(p.leakage_power_w, "W")
-        ));
-    }
-    if let Some(d) = &c.delay_fit {
-        s.push_str(&format!(
-            "delay fit (supplies {:?}): t_nom {} at {} V, V_t {} V, α {}, n {}; test supplies within {:.1} %\n",
-            d.checks.iter().filter(|k| k.fitted).map(|k| k.vdd_v).collect::<Vec<_>>(),
-            eng(d.nominal_delay_s, "s"),
-            d.nominal_vdd_v,
-            d.threshold_v,
-            d.alpha,
-            d.subthreshold_slope_factor,
-            100.0 * d.max_test_error
-        ));
-    }
-    if let Some(e) = &c.energy_fit {
-        s.push_str(&format!(
-            "energy fit: C = {}; test supplies within {:.1} %\n",
-            eng(e.capacitance_f, "F"),
-            100.0 * e.max_test_error
-        ));
-    }
-    let walls: Vec<String> = c
-        .measured
-        .benches
-        .iter()
-        .map(|b| format!("{:.1} s", b.wall_s))
-        .collect();
-    s.push_str(&format!(
-        "wall {:.1} s ({} ngspice processes: {})\n",
-        c.wall_s,
-        c.measured.benches.len(),
-        walls.join(", ")
-    ));
-    s
 }

@@ -1,8 +1,8 @@
 //! `psoc demo`: the whole story on the shipped architectures, as one report (what `make run` runs).
 
-use crate::demo::{self, DemoConfig};
-use crate::error::Result;
 use clap::Args as ClapArgs;
+use psoc::demo::{self, DemoConfig};
+use psoc::error::Result;
 use std::path::PathBuf;
 
 /// The EPP of the dropout actor, the Γ-versus-flux curve and a short DDPG run with hardware

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use clap::{Args as ClapArgs, Subcommand};
 use serde::{Deserialize, Serialize};
 
-use crate::env::{self, Step};
-use crate::error::{Error, Result};
+use psoc::env::{self, Step};
+use psoc::error::{Error, Result};
 
 /// Run the MuJoCo environments (Hopper-v5, HalfCheetah-v5).
 #[derive(Debug, ClapArgs)]
@@ -82,7 +82,7 @@ fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
     let mut text =
         serde_json::to_string(&doc).map_err(|e| Error::internal(format!("serialising the rollout: {e}")))?;
     text.push('\n');
-    crate::report::write_atomic(&a.out, text.as_bytes())?;
+    psoc::report::write_atomic(&a.out, text.as_bytes())?;
     eprintln!(
         "{}: {} steps of {} written",
         a.out.display(),

@@ -3,23 +3,23 @@
 //! workloads, each with its own flags. The reports are `epp::{synthetic_report, actor_report,
 //! bayesnet_report}` and, for the PSOC papers' applications, `epp::apps_report`.
 
-use crate::epp::actor::{self, ActorWorkload};
-use crate::epp::actor_report::ActorReport;
-use crate::epp::apps::App;
-use crate::epp::apps_report::AppReport;
-use crate::epp::archs::{Architecture, load_architectures};
-use crate::epp::bayesnet::{DEFAULT_NODE_CYCLES, DEFAULT_SAMPLE_CYCLES};
-use crate::epp::bayesnet_report::{BayesnetReport, BayesnetSettings, NODE_CYCLE_SWEEP};
-use crate::epp::hyperenc::{Hyperenc, HyperencParams};
-use crate::epp::pca::{Pca, PcaParams};
-use crate::epp::rnn::{Rnn, RnnParams};
-use crate::epp::synthetic::{self, Workload};
-use crate::epp::synthetic_report::{FluxSweepReport, FluxSweepSettings, SyntheticReport};
-use crate::epp::versus;
-use crate::error::Result;
-use crate::hw::HwModel;
-use crate::report::pretty_json;
 use clap::{Args as ClapArgs, Subcommand};
+use psoc::epp::actor::{self, ActorWorkload};
+use psoc::epp::actor_report::ActorReport;
+use psoc::epp::apps::App;
+use psoc::epp::apps_report::AppReport;
+use psoc::epp::archs::{Architecture, load_architectures};
+use psoc::epp::bayesnet::{DEFAULT_NODE_CYCLES, DEFAULT_SAMPLE_CYCLES};
+use psoc::epp::bayesnet_report::{BayesnetReport, BayesnetSettings, NODE_CYCLE_SWEEP};
+use psoc::epp::hyperenc::{Hyperenc, HyperencParams};
+use psoc::epp::pca::{Pca, PcaParams};
+use psoc::epp::rnn::{Rnn, RnnParams};
+use psoc::epp::synthetic::{self, Workload};
+use psoc::epp::synthetic_report::{FluxSweepReport, FluxSweepSettings, SyntheticReport};
+use psoc::epp::versus;
+use psoc::error::Result;
+use psoc::hw::HwModel;
+use psoc::report::pretty_json;
 use std::path::{Path, PathBuf};
 
 /// Measure each architecture's energy-performance product against the same host making its
@@ -155,8 +155,8 @@ pub struct ActorArgs {
     pub from_run: Option<PathBuf>,
     /// Run at each of these keep probabilities and show how Γ, the energy per mask bit and
     /// the stall fraction move (P1,P2,…).
-    #[arg(long = "sweep-keep", value_name = "P,P,…", value_delimiter = ',', value_parser = keep_rate)]
-    pub sweep_keep: Option<Vec<f64>>,
+    #[arg(long = "sweep-keep", value_name = "P,P,…", value_delimiter = ',')]
+    pub sweep_keep: Option<Vec<psoc::hw::KeepP>>,
 }
 
 /// `psoc epp bayesnet`. Its probabilities are the network's CPT entries, so it takes no keep p.
@@ -270,19 +270,6 @@ pub struct HyperencArgs {
     pub sweep_flux: bool,
 }
 
-/// One keep rate of `--sweep-keep`, in (0, 1].
-fn keep_rate(t: &str) -> std::result::Result<f64, String> {
-    let v: f64 = t
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{t}` is not a number; valid: P,P,… in (0, 1]"))?;
-    if v > 0.0 && v <= 1.0 {
-        Ok(v)
-    } else {
-        Err(format!("value {v} is out of range; valid: (0, 1]"))
-    }
-}
-
 pub fn run(a: &Args) -> Result<()> {
     match &a.workload {
         WorkloadCmd::Synthetic(s) => run_synthetic(s),
@@ -384,10 +371,10 @@ fn run_actor(a: &ActorArgs) -> Result<()> {
     let forwards = a.forwards.unwrap_or(actor::DEFAULT_FORWARDS);
     let seed = a.common.seed;
     let w = match &a.from_run {
-        Some(dir) => crate::train::sources::actor_workload_of_run(dir, forwards, seed)?,
+        Some(dir) => psoc::train::sources::actor_workload_of_run(dir, forwards, seed)?,
         None => {
             let layers = a.layers.clone().unwrap_or_else(|| actor::DEFAULT_LAYERS.to_vec());
-            let dropout_at = crate::nn::parse_positions(
+            let dropout_at = psoc::nn::parse_positions(
                 a.dropout_at.as_deref().unwrap_or("input"),
                 layers.len().saturating_sub(2),
             )
@@ -401,7 +388,11 @@ fn run_actor(a: &ActorArgs) -> Result<()> {
             }
         }
     };
-    let r = ActorReport::measure(archs, w, a.sweep_keep.as_deref().unwrap_or(&[]))?;
+    let r = ActorReport::measure(
+        archs,
+        w,
+        &a.sweep_keep.iter().flatten().map(|k| k.get()).collect::<Vec<_>>(),
+    )?;
     for n in &r.notes {
         eprintln!("note: {n}");
     }

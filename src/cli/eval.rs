@@ -1,11 +1,11 @@
 //! `psoc eval RUN_DIR`: replay a finished run's policy for whole episodes (dropout off, or on
 //! with `--keep`), print the returns and write the qpos/qvel trajectory.
 
-use crate::error::Result;
-use crate::report::{eng, pretty_json, render_table};
-use crate::train::eval::{EvalSettings, evaluate_policy, write_eval};
-use crate::train::policy::load_policy;
 use clap::Args as ClapArgs;
+use psoc::error::Result;
+use psoc::report::{eng, pretty_json, render_table};
+use psoc::train::eval::{EvalSettings, evaluate_policy, write_eval};
+use psoc::train::policy::load_policy;
 use std::path::PathBuf;
 
 /// Evaluate a saved policy deterministically: no exploration noise; dropout off unless
@@ -23,7 +23,7 @@ pub struct Args {
     pub seed: u64,
     /// Dropout on at this keep p (0, 1], at the run's positions, masks from the run's source.
     #[arg(long, value_name = "P")]
-    pub keep: Option<crate::hw::KeepP>,
+    pub keep: Option<psoc::hw::KeepP>,
     /// Output folder. Default RUN_DIR/eval.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

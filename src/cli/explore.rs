@@ -1,13 +1,13 @@
 //! `psoc explore RUN_DIR --masks SPEC …`: the exploration signature of mask sources on a
-//! trained policy (`crate::train::signature`, `docs/EXPLORATION.md`).
+//! trained policy (`psoc::train::signature`, `docs/EXPLORATION.md`).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args as ClapArgs;
 
-use crate::error::Result;
-use crate::train::signature::{self, DEFAULT_ALPHA, DEFAULT_PERMUTATIONS, DEFAULT_STEPS, Settings};
+use psoc::error::Result;
+use psoc::train::signature::{self, DEFAULT_ALPHA, DEFAULT_PERMUTATIONS, DEFAULT_STEPS, Settings};
 
 /// Measure how each mask source perturbs a trained actor's actions (Δa = masked − clean on the
 /// clean policy's states), and test its variance and autocorrelation against ideal masks.
@@ -18,7 +18,7 @@ pub struct Args {
     /// A mask source as `psoc train --masks` takes it: `ideal` (an independent second ideal
     /// stream), `hw:FILE`, `trace:FILE`. Repeat for several; each is compared with ideal masks.
     #[arg(long = "masks", value_name = "SPEC", required = true)]
-    pub masks: Vec<crate::mask::SourceSpec>,
+    pub masks: Vec<psoc::mask::SourceSpec>,
     /// Steps N of the clean policy's state path, [100, 1000000].
     #[arg(long, default_value_t = DEFAULT_STEPS)]
     pub steps: usize,
@@ -29,8 +29,8 @@ pub struct Args {
     #[arg(long, default_value_t = DEFAULT_PERMUTATIONS)]
     pub permutations: usize,
     /// Family-wise level of each family of tests (Holm), (0, 0.5].
-    #[arg(long, default_value_t = crate::quality::Alpha::constant(DEFAULT_ALPHA))]
-    pub alpha: crate::quality::Alpha,
+    #[arg(long, default_value_t = psoc::quality::Alpha::constant(DEFAULT_ALPHA))]
+    pub alpha: psoc::quality::Alpha,
     /// Folder for explore.md, explore.csv, explore.json [default: RUN_DIR/exploration].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

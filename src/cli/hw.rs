@@ -1,9 +1,9 @@
 //! `psoc hw validate|show|sweep-keep|characterize`: check hardware parameter files, print their
 //! resolved view, sweep the keep probability, and make a file from a circuit characterisation.
 
-use crate::error::{Error, Result};
-use crate::hw::HwModel;
 use clap::{Args as ClapArgs, Subcommand};
+use psoc::error::{Error, Result};
+use psoc::hw::HwModel;
 use std::path::PathBuf;
 
 /// Check or inspect hardware parameter files (`hw-models/*.json`, format psoc-hw/1).
@@ -106,13 +106,13 @@ fn validate(files: &[PathBuf]) -> Result<()> {
 
 fn show(file: Option<&std::path::Path>, keep: Option<f64>, json: bool) -> Result<()> {
     let (model, _text, origin) = HwModel::load_or_default(file)?;
-    let resolved = crate::chip::resolved::resolve(&model, keep).map_err(|e| e.context(origin.as_str()))?;
+    let resolved = psoc::chip::resolved::resolve(&model, keep).map_err(|e| e.context(origin.as_str()))?;
     if json {
         let s = serde_json::to_string_pretty(&resolved)
             .map_err(|e| Error::internal(format!("serialising the resolved model: {e}")))?;
         println!("{s}");
     } else {
-        print!("{}", crate::chip::resolved_text::render_text(&resolved));
+        print!("{}", psoc::chip::resolved_text::render_text(&resolved));
     }
     Ok(())
 }
@@ -124,7 +124,7 @@ fn sweep_keep(
     points: usize,
     out: Option<&std::path::Path>,
 ) -> Result<()> {
-    use crate::chip::keep_curve;
+    use psoc::chip::keep_curve;
     let grid = keep_curve::keep_grid(min, max, points)?;
     let mut pts = Vec::new();
     for f in files {

@@ -2,13 +2,14 @@
 //! quality battery on a trace or straight on a source, measure its false-failure rates over
 //! many seeds, and the bits it needs to detect a source.
 
-use crate::error::{Error, ErrorKind, Result};
-use crate::hw::KeepP;
-use crate::mask::dump::{DumpFormat, dump};
-use crate::mask::open::{check_bits, open_source};
-use crate::mask::{OpenSpec, SourceSpec};
-use crate::quality;
+use clap::builder::TypedValueParser as _;
 use clap::{Args as ClapArgs, Subcommand};
+use psoc::error::{Error, ErrorKind, Result};
+use psoc::hw::KeepP;
+use psoc::mask::dump::{DUMP_FORMATS, DumpFormat, dump};
+use psoc::mask::open::{check_bits, open_source};
+use psoc::mask::{OpenSpec, SourceSpec};
+use psoc::quality;
 use std::path::{Path, PathBuf};
 
 /// Default number of bits `analyze` draws from a source (2^20).
@@ -25,12 +26,13 @@ pub struct Args {
 /// (Other subcommands can `#[command(flatten)]` this; [`SourceArgs::spec`] gives the library's
 /// [`SourceSpec`].)
 #[derive(Debug, Clone, ClapArgs)]
+#[command(group(clap::ArgGroup::new("source").args(["hw", "ideal", "replay"]).multiple(false)))]
 pub struct SourceArgs {
     /// Hardware parameter file whose coprocessor makes the bits.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["ideal", "replay"])]
+    #[arg(long, value_name = "FILE")]
     pub hw: Option<PathBuf>,
     /// The ideal Bernoulli source (xoshiro256++, p exact to 2^-precision_bits).
-    #[arg(long, conflicts_with = "replay")]
+    #[arg(long)]
     pub ideal: bool,
     /// Replay the bits of a recorded trace (verified before use). Running out of bits is an
     /// error unless --wrap.
@@ -51,7 +53,7 @@ pub struct SourceArgs {
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
     /// Quantization of p for --ideal, bits, range [1, 32]. Default 16.
-    #[arg(long, value_name = "K", default_value_t = crate::rng::bernoulli::DEFAULT_PRECISION_BITS)]
+    #[arg(long, value_name = "K", default_value_t = psoc::rng::bernoulli::DEFAULT_PRECISION_BITS)]
     pub precision_bits: u32,
 }
 
@@ -83,7 +85,7 @@ impl SourceArgs {
 
 /// `psoc masks record`: the trace, and a line each for what was written and what it cost.
 fn record(a: &SourceArgs, bits: u64, output: &Path) -> Result<()> {
-    let s = crate::mask::open::record(&a.spec()?, bits, output)?;
+    let s = psoc::mask::open::record(&a.spec()?, bits, output)?;
     eprintln!(
         "{}: {bits} bits, {} lanes, keep p {}, seed {} ({})",
         output.display(),
@@ -120,7 +122,9 @@ pub enum MasksCmd {
     Dump {
         /// Trace file.
         file: PathBuf,
-        #[arg(long, value_enum, default_value_t = DumpFormat::Raw)]
+        /// raw, ascii or vcd.
+        #[arg(long, default_value = "raw", value_parser = clap::builder::PossibleValuesParser::new(DUMP_FORMATS)
+            .try_map(|s| s.parse::<DumpFormat>()))]
         format: DumpFormat,
         /// Output file (written atomically); default stdout.
         #[arg(short = 'o', long = "output", value_name = "FILE")]
@@ -129,7 +133,7 @@ pub enum MasksCmd {
     /// Run the statistical battery on a trace or on a source; exit 3 when a test fails.
     Analyze {
         /// Trace file to analyse (instead of --hw / --ideal).
-        #[arg(conflicts_with_all = ["hw", "ideal", "replay"])]
+        #[arg(conflicts_with = "source")]
         file: Option<PathBuf>,
         #[command(flatten)]
         source: SourceArgs,
@@ -183,13 +187,13 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "N", default_value_t = 1_000_000)]
     pub bits: u64,
     /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^5] (every report is kept until the table is made).
-    #[arg(long, value_name = "N", default_value_t = 1000)]
+    #[arg(long, value_name = "N", default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     pub streams: u64,
     #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
     pub alpha: quality::Alpha,
     /// Threads (the table does not depend on it).
-    #[arg(long, value_name = "J", default_value_t = 1)]
-    pub jobs: usize,
+    #[arg(long, value_name = "J", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub jobs: u16,
     #[arg(long)]
     pub json: bool,
     /// Also write the table as JSON to this file (atomically).
@@ -297,14 +301,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         out,
         pvalues,
     } = args;
-    let (bits, streams, alpha, jobs, json) = (*bits, *streams, alpha.get(), *jobs, *json);
+    let (bits, streams, alpha, jobs, json) = (*bits, *streams, alpha.get(), usize::from(*jobs), *json);
     let (out, pvalues) = (out.as_deref(), pvalues.as_deref());
-    if !(1..=100_000).contains(&streams) {
-        return Err(Error::out_of_range("--streams", streams, "[1, 100000]"));
-    }
-    if !(1..=256).contains(&jobs) {
-        return Err(Error::out_of_range("--jobs", jobs, "[1, 256]"));
-    }
     // Fail on a bad source before starting threads.
     let name = open_source(&a.spec()?)?.header.arch_name;
     let first = a.seed;
@@ -312,49 +310,20 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         quality::calibration::run_streams(first, streams, jobs, |seed| battery_at(a, seed, bits, alpha))?;
     let table = quality::calibration::tabulate(&name, first, &reports);
     if let Some(p) = pvalues {
-        let mut csv = String::from("seed,test,p_value,p_holm\n");
-        for (i, r) in reports.iter().enumerate() {
-            for t in &r.tests {
-                if let (Some(pv), Some(pa)) = (t.p_value, t.p_adjusted) {
-                    csv += &format!("{},{},{pv:e},{pa:e}\n", first + i as u64, t.name);
-                }
-            }
-        }
-        crate::report::write_atomic(p, csv.as_bytes())?;
+        let csv = quality::calibration::pvalues_csv(first, &reports);
+        psoc::report::write_atomic(p, csv.as_bytes())?;
     }
     let text = serde_json::to_string_pretty(&table)
         .map_err(|e| Error::internal(format!("calibration JSON: {e}")))?;
     if let Some(p) = out {
-        crate::report::write_atomic(p, text.as_bytes())?;
+        psoc::report::write_atomic(p, text.as_bytes())?;
     }
     if json {
         println!("{text}");
     } else {
         print!("{}", table.render_text());
     }
-    let over: Vec<&str> = table
-        .tests
-        .iter()
-        .filter(|t| !t.within_bound)
-        .map(|t| t.name)
-        .collect();
-    if table.battery_within_bound && over.is_empty() {
-        Ok(())
-    } else {
-        Err(Error {
-            field: None,
-            kind: ErrorKind::TestFailed,
-            message: format!(
-                "false-failure rates above their bounds: {}{}",
-                if table.battery_within_bound {
-                    ""
-                } else {
-                    "the battery; "
-                },
-                over.join(", ")
-            ),
-        })
-    }
+    table.verdict()
 }
 
 /// `psoc masks power`.
@@ -367,29 +336,17 @@ pub fn power(
     alpha: f64,
     json: bool,
 ) -> Result<()> {
-    if !(1..=1000).contains(&seeds) {
-        return Err(Error::out_of_range("--seeds", seeds, "[1, 1000]"));
-    }
-    if !(share > 0.0 && share <= 1.0) {
-        return Err(Error::out_of_range("--power", share, "(0, 1]"));
-    }
-    if !(1..=quality::MAX_BITS).contains(&max) || from == 0 || from > max {
-        return Err(Error::out_of_range(
-            "--from-bits/--max-bits",
-            format!("{from}/{max}"),
-            &format!("1 ≤ from ≤ max ≤ 2^31 = {}", quality::MAX_BITS),
-        ));
-    }
+    let plan = quality::calibration::DetectionPlan {
+        first_seed: a.seed,
+        seeds,
+        power: share,
+        from_bits: from,
+        max_bits: max,
+        alpha,
+    };
+    plan.check()?;
     let s = open_source(&a.spec()?)?;
-    let lanes = u64::from(s.lanes);
-    let mut steps = Vec::new();
-    let mut detected = None;
-    let mut n = from.div_ceil(lanes) * lanes;
-    while n <= max {
-        let reports = (0..seeds)
-            .map(|i| battery_at(a, a.seed + i, n, alpha))
-            .collect::<Result<Vec<_>>>()?;
-        let step = quality::calibration::DetectionStep::of(n, &reports);
+    let mut show = |step: &quality::calibration::DetectionStep| {
         if !json {
             let tests: Vec<String> = step
                 .failing_tests
@@ -398,30 +355,23 @@ pub fn power(
                 .collect();
             println!(
                 "{:>12} bits: {} of {} streams fail  {}",
-                n,
+                step.bits,
                 step.failed_streams,
                 seeds,
                 tests.join(", ")
             );
         }
-        let hit = step.share >= share;
-        steps.push(step);
-        if hit {
-            detected = Some(n);
-            break;
-        }
-        n *= 2;
-    }
-    let d = quality::calibration::Detection {
-        source: s.header.arch_name.clone(),
-        keep_p: s.source.keep_p(),
-        first_seed: a.seed,
-        seeds,
-        alpha,
-        power: share,
-        steps,
-        detected_at_bits: detected,
     };
+    let battery = |seed, n| battery_at(a, seed, n, alpha);
+    let d = quality::calibration::detect(
+        &s.header.arch_name,
+        s.source.keep_p(),
+        s.lanes,
+        &plan,
+        battery,
+        &mut show,
+    )?;
+    let detected = d.detected_at_bits;
     if json {
         let text = serde_json::to_string_pretty(&d).map_err(|e| Error::internal(e.to_string()))?;
         println!("{text}");

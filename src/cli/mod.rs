@@ -1,5 +1,7 @@
-//! Command-line front ends: each submodule holds one subcommand's arguments (clap) and the
-//! function that turns them into calls of the library. The binary `psoc` only dispatches.
+//! Command-line front ends of the binary `psoc` (not part of the library, so the library and
+//! the Python extension built on it do not compile clap): each submodule holds one
+//! subcommand's arguments (clap) and the function that turns them into calls of the library;
+//! `main.rs` only dispatches.
 
 pub mod characterize;
 pub mod demo;

@@ -1,16 +1,16 @@
 //! `psoc sweep`: plan a grid of training runs, run it here or as a Slurm job array, follow it,
 //! and report it with confidence intervals (`docs/sweeps.md`).
 
-use crate::error::{Error, Result};
-use crate::sweep::exec::{self, RunOptions};
-use crate::sweep::grid::value_text;
-use crate::sweep::metric::Metric;
-use crate::sweep::pilot::Protocol;
-use crate::sweep::plan::{self, Planned};
-use crate::sweep::report;
-use crate::sweep::slurm::{self, SlurmOptions};
-use crate::sweep::study::Study as _;
 use clap::{Args as ClapArgs, Subcommand};
+use psoc::error::{Error, Result};
+use psoc::sweep::exec::{self, RunOptions};
+use psoc::sweep::grid_report::GridReport;
+use psoc::sweep::metric::Metric;
+use psoc::sweep::pilot::Protocol;
+use psoc::sweep::plan::{self, Planned};
+use psoc::sweep::report;
+use psoc::sweep::slurm::{self, SlurmOptions};
+use psoc::sweep::study::Study as _;
 use std::path::{Path, PathBuf};
 
 /// Grids of training runs; see docs/sweeps.md.
@@ -85,7 +85,7 @@ pub enum Cmd {
         #[arg(long, value_name = "AXIS=VALUE,…", value_delimiter = ',', value_parser = axis_value)]
         control: Vec<(String, String)>,
         /// The progress.csv column. Default AverageReturn.
-        #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
+        #[arg(long, default_value = psoc::train::column::AVERAGE_RETURN)]
         column: String,
         /// Epochs at the end averaged into a run's final value. Default 10.
         #[arg(long, default_value_t = 10)]
@@ -100,20 +100,20 @@ pub enum Cmd {
         #[arg(long, value_enum)]
         study: Vec<Study>,
         /// Actor-workload forward passes behind each point's Γ (pareto). Default 100000.
-        #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_FORWARDS)]
+        #[arg(long, default_value_t = psoc::sweep::pareto::DEFAULT_FORWARDS)]
         forwards: u64,
         /// Relative energy difference counted as a tie on the fronts (pareto). Default 0.01.
-        #[arg(long, default_value_t = crate::sweep::pareto::DEFAULT_COST_TOLERANCE)]
+        #[arg(long, default_value_t = psoc::sweep::pareto::DEFAULT_COST_TOLERANCE)]
         front_tolerance: f64,
         /// Bits the battery draws per setting (tolerance). Default 2^20.
-        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_BITS)]
+        #[arg(long, default_value_t = psoc::sweep::tolerance::DEFAULT_BATTERY_BITS)]
         battery_bits: u64,
         /// The battery's family-wise α (tolerance). Default 0.01.
-        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_ALPHA)]
+        #[arg(long, default_value_t = psoc::sweep::tolerance::DEFAULT_BATTERY_ALPHA)]
         battery_alpha: f64,
         /// Streams the battery tests per setting (tolerance), seeds study-seed, study-seed + 1, …
         /// Default 5.
-        #[arg(long, default_value_t = crate::sweep::tolerance::DEFAULT_BATTERY_STREAMS)]
+        #[arg(long, default_value_t = psoc::sweep::tolerance::DEFAULT_BATTERY_STREAMS)]
         battery_streams: usize,
         /// Seed of the studies' own draws: the actor workload and the battery's first stream,
         /// and of the bootstrap intervals. Default 1.
@@ -127,7 +127,7 @@ pub enum Cmd {
         #[arg(long, requires = "metric")]
         delta: Option<f64>,
         /// Bootstrap replications of the IQM and probability-of-improvement intervals.
-        #[arg(long, default_value_t = crate::sweep::verdicts::DEFAULT_BOOTSTRAP_REPS)]
+        #[arg(long, default_value_t = psoc::sweep::verdicts::DEFAULT_BOOTSTRAP_REPS)]
         bootstrap_reps: usize,
     },
     /// The pilot analysis: candidate evaluation protocols and metrics replayed on finished
@@ -146,7 +146,7 @@ pub enum Cmd {
         #[arg(long)]
         metric: Vec<Metric>,
         /// The progress.csv column scored. Default AverageReturn.
-        #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
+        #[arg(long, default_value = psoc::train::column::AVERAGE_RETURN)]
         column: String,
         /// δ as a fraction of the control's mean. Default 0.15.
         #[arg(long, default_value_t = 0.15)]
@@ -237,42 +237,12 @@ fn power_of_design(dir: &Path, pilots: &[PathBuf], out: Option<&Path>) -> Result
     std::env::set_current_dir(&here).map_err(|e| Error::io_read(&here, e))?;
     let abs = plan::enter(dir)?;
     let p = plan::load(&abs)?;
-    let t = crate::sweep::design_power::plan_design(&p, &loaded)?;
+    let t = psoc::sweep::design_power::plan_design(&p, &loaded)?;
     print!("{}", t.markdown());
     if let Some(o) = out {
-        let o = here.join(o);
-        crate::report::write_atomic(
-            &o.join("power.md"),
-            format!("# Power of the design\n\n{}", t.markdown()).as_bytes(),
-        )?;
-        crate::report::write_atomic(&o.join("power.csv"), t.csv().as_bytes())?;
-        crate::report::write_json(&o.join("power.json"), &t)?;
+        t.write(&here.join(o), "Power of the design")?;
     }
     Ok(())
-}
-
-/// What `sweep status` says of a decision grid's looks.
-fn looks_summary(p: &plan::Plan) -> Result<String> {
-    use crate::sweep::looks;
-    let l = looks::read(p)?;
-    let (next, want) = looks::wanted(p, &l)?;
-    let d = p.decision.as_ref().expect("a decision grid");
-    let mut s = format!("looks: {} of {} taken; ", l.looks.len(), d.seeds.looks());
-    s += &match next {
-        Some(k) => format!(
-            "look {k} ({} seeds per open setting) wants {} runs\n",
-            d.seeds.n_at(k),
-            want.iter().filter(|w| **w).count()
-        ),
-        None => "every comparison is decided\n".into(),
-    };
-    for (setting, at) in looks::standing(p, &l)? {
-        s += &match at {
-            Some((v, k)) => format!("  {setting}: {} at look {k}\n", v.name()),
-            None => format!("  {setting}: open\n"),
-        };
-    }
-    Ok(s)
 }
 
 pub fn run(a: &Args) -> Result<()> {
@@ -364,7 +334,7 @@ pub fn run(a: &Args) -> Result<()> {
                 }
                 print!(
                     "{}",
-                    crate::report::render_table(&["index", "folder", "state", "epochs", "note"], &rows)
+                    psoc::report::render_table(&["index", "folder", "state", "epochs", "note"], &rows)
                 );
                 println!(
                     "{} runs: {} done, {} running, {} pending, {} failed; {ed} of {et} epochs done",
@@ -375,10 +345,10 @@ pub fn run(a: &Args) -> Result<()> {
                     count("failed")
                 );
                 if p.decision.is_some() {
-                    print!("{}", looks_summary(&p)?);
+                    print!("{}", psoc::sweep::looks::summary(&p)?);
                 }
                 if p.design.is_some() {
-                    print!("{}", crate::sweep::decide::status_text(&p)?);
+                    print!("{}", psoc::sweep::decide::status_text(&p)?);
                 }
             }
             Ok(())
@@ -431,122 +401,26 @@ pub fn run(a: &Args) -> Result<()> {
             delta,
             bootstrap_reps,
         } => {
-            // The studies' arguments are checked before any file is written.
-            crate::sweep::pareto::check_args(*forwards, *front_tolerance)?;
-            crate::sweep::tolerance::check_args(*battery_bits, *battery_alpha, *battery_streams)?;
-            let seeds: Vec<u64> = (0..*battery_streams as u64)
-                .map(|k| study_seed.wrapping_add(k))
-                .collect();
-            let here =
-                std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
-            let out = out.as_ref().map(|o| here.join(o));
-            let abs = plan::enter(dir)?;
-            let p = plan::load(&abs)?;
-            let mut control = control.clone();
-            let design = match (&p.decision, metric, delta) {
-                (Some(_), Some(_), _) => {
-                    return Err(Error::bad_input(
-                        "--metric: this grid names its primary metric and δ in its `decision`; drop --metric and --delta",
-                    ));
-                }
-                (Some(d), None, _) => {
-                    if control.is_empty() {
-                        control = d
-                            .control
-                            .iter()
-                            .map(|(k, v)| (k.clone(), value_text(v)))
-                            .collect();
-                    }
-                    Some(d.clone())
-                }
-                (None, Some(m), Some(dl)) => Some(crate::sweep::verdicts::adhoc_design(column, *m, *dl)?),
-                _ => None,
+            let o = GridReport {
+                dir: dir.clone(),
+                out: out.clone(),
+                control: control.clone(),
+                column: column.clone(),
+                last: *last,
+                by: by.clone(),
+                pareto: study.contains(&Study::Pareto),
+                tolerance: study.contains(&Study::Tolerance),
+                forwards: *forwards,
+                front_tolerance: *front_tolerance,
+                battery_bits: *battery_bits,
+                battery_alpha: *battery_alpha,
+                battery_streams: *battery_streams,
+                study_seed: *study_seed,
+                metric: *metric,
+                delta: *delta,
+                bootstrap_reps: *bootstrap_reps,
             };
-            if design.is_some() && control.is_empty() {
-                return Err(Error::bad_input(
-                    "--metric: deciding needs a control; give --control AXIS=VALUE",
-                ));
-            }
-            let out = out.unwrap_or_else(|| abs.join("report"));
-            // rliable's score_dict over the whole grid (the environments are its tasks), under the
-            // primary metric when there is one, else the report's final value.
-            let how = match &design {
-                Some(d) => crate::sweep::scores::Score::Metric {
-                    column: d.column.clone(),
-                    metric: d.metric,
-                },
-                None => crate::sweep::scores::Score::Final {
-                    column: column.clone(),
-                    last: *last,
-                },
-            };
-            let scores = crate::sweep::scores::scores(&p, &how)?;
-            let facets = report::facets(&p, by.as_deref())?;
-            for (name, sub) in &facets {
-                let (settings, ctrl) = report::plan_settings(sub, &control)
-                    .map_err(|e| if name.is_empty() { e } else { e.context(name) })?;
-                if settings.iter().all(|s| s.runs.is_empty()) {
-                    return Err(Error::bad_input(format!(
-                        "{}: no run is finished yet; nothing to report",
-                        dir.display()
-                    )));
-                }
-                let r = report::analyze(&settings, ctrl, column, *last)?;
-                let decided = match (&design, ctrl) {
-                    (Some(d), Some(c)) => Some(crate::sweep::verdicts::decide(
-                        sub,
-                        &settings,
-                        c,
-                        d,
-                        *bootstrap_reps,
-                        *study_seed,
-                    )?),
-                    _ => None,
-                };
-                let (dest, title) = if name.is_empty() {
-                    (out.clone(), format!("sweep {}", p.name))
-                } else {
-                    (out.join(name), format!("sweep {}, {name}", p.name))
-                };
-                let mut files = r.write(&dest, &title)?;
-                if !name.is_empty() {
-                    println!("## {name}\n");
-                }
-                print!("{}", r.markdown());
-                if let Some(d) = &decided {
-                    files.extend(d.write(&dest, &title)?);
-                    print!("\n{}", d.markdown());
-                }
-                if study.contains(&Study::Pareto) {
-                    let f =
-                        crate::sweep::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
-                    files.extend(f.write(&dest, &title)?);
-                    print!("\n{}", f.markdown());
-                }
-                if study.contains(&Study::Tolerance) {
-                    let t =
-                        crate::sweep::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
-                    files.extend(t.write(&dest, &title)?);
-                    print!("\n{}", t.markdown());
-                }
-                let files = files.join(", ");
-                println!("\nwritten to {} ({files})\n", dest.display());
-            }
-            if p.design.is_some() {
-                use crate::sweep::study::Study as _;
-                let dr = crate::sweep::design_report::report(&p)?;
-                let files = dr.write(&out, &format!("sweep {}", p.name))?.join(", ");
-                print!("\n{}", dr.markdown());
-                println!("\nwritten to {} ({files})\n", out.display());
-            }
-            let files = scores.write(&out)?.join(", ");
-            println!(
-                "rliable's scores ({}; tasks {}) written to {} ({files})",
-                scores.score,
-                scores.tasks.join(", "),
-                out.display()
-            );
-            Ok(())
+            o.run(&mut |t| print!("{t}"))
         }
         Cmd::Power {
             dir,
@@ -567,43 +441,19 @@ pub fn run(a: &Args) -> Result<()> {
             let out = out.as_ref().map(|o| here.join(o));
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let d = p.decision.as_ref();
-            let missing = |what: &str| {
-                Error::bad_input(format!(
-                    "--{what}: required, since {} has no `decision` to take it from",
-                    dir.display()
-                ))
-            };
-            let metric = match (metric, d) {
-                (Some(m), _) => *m,
-                (None, Some(d)) => d.metric,
-                (None, None) => return Err(missing("metric")),
-            };
-            let delta = delta.or(d.map(|d| d.delta)).ok_or_else(|| missing("delta"))?;
-            let control = match (control.is_empty(), d) {
-                (false, _) => control.clone(),
-                (true, Some(d)) => d
-                    .control
-                    .iter()
-                    .map(|(k, v)| (k.clone(), value_text(v)))
-                    .collect(),
-                (true, None) => return Err(missing("control")),
-            };
-            let column = column
-                .clone()
-                .or(d.map(|d| d.column.clone()))
-                .unwrap_or_else(|| crate::train::column::AVERAGE_RETURN.into());
-            let (settings, ctrl) = report::plan_settings(&p, &control)?;
-            let ctrl = ctrl.ok_or_else(|| missing("control"))?;
-            let t = crate::sweep::power::plan_seeds(&settings, ctrl, &column, metric, delta, *alpha, *power)?;
+            let t = psoc::sweep::power::plan_seeds_of_grid(
+                &p,
+                dir,
+                *metric,
+                *delta,
+                control,
+                column.as_deref(),
+                *alpha,
+                *power,
+            )?;
             print!("{}", t.markdown());
             if let Some(o) = out {
-                crate::report::write_atomic(
-                    &o.join("power.md"),
-                    format!("# Power\n\n{}", t.markdown()).as_bytes(),
-                )?;
-                crate::report::write_atomic(&o.join("power.csv"), t.csv().as_bytes())?;
-                crate::report::write_json(&o.join("power.json"), &t)?;
+                t.write(&o, "Power")?;
             }
             Ok(())
         }
@@ -616,7 +466,7 @@ pub fn run(a: &Args) -> Result<()> {
             max_episode_steps,
             out,
         } => {
-            use crate::sweep::pilot::{self, Source};
+            use psoc::sweep::pilot::{self, Source};
             let protocols: Vec<Protocol> = if protocol.is_empty() {
                 DEFAULT_PROTOCOLS
                     .iter()
@@ -658,12 +508,7 @@ pub fn run(a: &Args) -> Result<()> {
             )?;
             print!("{}", r.markdown());
             if let Some(o) = out {
-                crate::report::write_atomic(
-                    &o.join("pilot.md"),
-                    format!("# Pilot\n\n{}", r.markdown()).as_bytes(),
-                )?;
-                crate::report::write_atomic(&o.join("pilot.csv"), r.csv().as_bytes())?;
-                crate::report::write_json(&o.join("pilot.json"), &r)?;
+                r.write(o, "Pilot")?;
             }
             Ok(())
         }

@@ -5,42 +5,38 @@
 //! (every key of `config.json`'s `settings` has one; `--help` shows it in brackets). `--seed 1,2,3` runs one run per seed in `OUT/seed-S/`, `--jobs N` of them at
 //! a time; each run is deterministic, so the results do not depend on N.
 
-use crate::error::{Error, Result};
-use crate::train::flags::{FlagValue, SETTING_FLAGS, SettingFlag};
-use crate::train::{self, Reporter, TrainConfig};
-use clap::{Arg, ArgAction, ArgMatches, Args as ClapArgs, Command, value_parser};
+use clap::{Arg, ArgAction, ArgMatches, Args as ClapArgs, Command, Subcommand, value_parser};
+use psoc::error::{Error, Result};
+use psoc::train::flags::{FlagValue, SETTING_FLAGS, SettingFlag};
+use psoc::train::{self, Reporter, TrainConfig};
 use serde_json::{Value, json};
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 
-/// Train an agent; see docs/training.md.
+/// Train an agent; see docs/training.md. `psoc train compare` compares finished runs.
 #[derive(Debug, ClapArgs)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct Args {
-    /// Continue the run(s) in this folder from the last checkpoint (setting flags ignored).
+    #[command(subcommand)]
+    pub cmd: Option<TrainCmd>,
+    /// Continue the run(s) in this folder from the last checkpoint (no setting flags, no
+    /// --config: the run's own config.json holds its settings).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
-    /// Output folder (created). [required unless --resume or --compare]
+    /// Output folder (created). [required unless --resume]
     #[arg(long, value_name = "DIR", required_unless_present_any = ["resume", "compare"])]
     pub out: Option<PathBuf>,
-    /// Compare finished runs instead of training: LABEL=DIR[,DIR…], where each DIR holds
-    /// progress.csv or seed-S/ folders; repeat per setting; the first is the control of the
-    /// Welch tests. Prints the report table of `psoc sweep report`; see --svg, --column.
-    #[arg(long, value_name = "LABEL=DIR")]
+    /// The old spelling of `psoc train compare LABEL=DIR …` (kept for scripts).
+    #[arg(long, value_name = "LABEL=DIR", hide = true)]
     pub compare: Vec<String>,
-    /// With --compare: write the learning curves (mean, 95% band over seeds) to this SVG file.
-    #[arg(long, value_name = "FILE.svg")]
-    pub svg: Option<PathBuf>,
-    /// With --compare: the progress.csv column to compare. Default AverageReturn.
-    #[arg(long, default_value = "AverageReturn")]
-    pub column: String,
-    /// With --compare: epochs at the end averaged into the table's final value. Default 10.
-    #[arg(long, default_value_t = 10)]
-    pub last: usize,
+    #[command(flatten)]
+    pub compare_opts: CompareOpts,
     /// Settings file (JSON, any subset of config.json's `settings`; a config.json works).
     #[arg(long, value_name = "FILE.json")]
     pub config: Option<PathBuf>,
     /// Parallel runs when several seeds are given. Default 1.
-    #[arg(long, default_value_t = 1)]
-    pub jobs: usize,
+    #[arg(long, default_value_t = NonZeroUsize::MIN)]
+    pub jobs: NonZeroUsize,
     /// Print plain lines only, no progress bar.
     #[arg(long)]
     pub plain: bool,
@@ -55,12 +51,47 @@ pub struct Args {
     pub settings: SettingArgs,
 }
 
+/// `psoc train compare`.
+#[derive(Debug, Subcommand)]
+pub enum TrainCmd {
+    /// Compare finished runs: the report table of `psoc sweep report` (Welch tests against the
+    /// first setting) and, with --svg, the learning curves.
+    Compare(CompareArgs),
+}
+
+/// The settings compared and how.
+#[derive(Debug, ClapArgs)]
+pub struct CompareArgs {
+    /// LABEL=DIR[,DIR…], where each DIR holds progress.csv or seed-S/ folders; one per
+    /// setting; the first is the control of the Welch tests.
+    #[arg(value_name = "LABEL=DIR", required = true)]
+    pub settings: Vec<String>,
+    #[command(flatten)]
+    pub opts: CompareOpts,
+}
+
+/// The options of a comparison.
+#[derive(Debug, ClapArgs)]
+pub struct CompareOpts {
+    /// Write the learning curves (mean, 95% band over seeds) to this SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub svg: Option<PathBuf>,
+    /// The progress.csv column to compare.
+    #[arg(long, default_value = "AverageReturn")]
+    pub column: String,
+    /// Epochs at the end averaged into the table's final value.
+    #[arg(long, default_value_t = NonZeroUsize::new(10).unwrap())]
+    pub last: NonZeroUsize,
+}
+
 /// The values of the setting flags given, as (settings key, JSON value) overrides, and the
 /// seeds of `--seed S,S,…` (one run each).
 #[derive(Debug, Clone, Default)]
 pub struct SettingArgs {
     pub overrides: Vec<(&'static str, Value)>,
     pub seeds: Option<Vec<u64>>,
+    /// The setting flags given, as typed (without `--`).
+    pub flags: Vec<&'static str>,
 }
 
 /// The clap argument of one row of the table.
@@ -110,6 +141,9 @@ impl clap::FromArgMatches for SettingArgs {
                     None
                 }
             };
+            if v.is_some() || (s.value == FlagValue::Seeds && out.seeds.is_some()) {
+                out.flags.push(id);
+            }
             if let Some(v) = v {
                 out.overrides.extend(s.keys.iter().map(|k| (*k, v.clone())));
             }
@@ -134,17 +168,26 @@ impl clap::Args for SettingArgs {
 }
 
 pub fn run(a: &Args) -> Result<()> {
-    if a.jobs == 0 {
-        return Err(Error::out_of_range("--jobs", 0, ">= 1"));
+    if let Some(TrainCmd::Compare(c)) = &a.cmd {
+        return compare(&c.settings, &c.opts);
     }
     if !a.compare.is_empty() {
-        return compare(a);
+        return compare(&a.compare, &a.compare_opts);
     }
+    let jobs = a.jobs.get();
     let outputs = train::Outputs {
         tensorboard: a.tensorboard,
         exp_name: None,
     };
     if let Some(dir) = &a.resume {
+        // A resumed run is exactly the run that was started: a setting given now would be
+        // ignored, so it is refused rather than silently dropped.
+        if let Some(flag) = a.settings.flags.first().or(a.config.as_ref().map(|_| &"config")) {
+            return Err(Error::bad_input(format!(
+                "--{flag}: not with --resume ({} resumes with its own config.json; start a new run to change a setting)",
+                dir.display()
+            )));
+        }
         // A multi-seed folder holds seed-S sub-folders.
         let subs = train::folders::seed_folders(dir)?;
         if dir.join("config.json").exists() || subs.is_empty() {
@@ -164,7 +207,7 @@ pub fn run(a: &Args) -> Result<()> {
             .map(|p| (TrainConfig::default(), p, true))
             .collect();
         let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-        return report(train::run_many(runs, a.jobs, a.plain, &outputs), &dirs);
+        return report(train::run_many(runs, jobs, a.plain, &outputs), &dirs);
     }
     let out = a.out.clone().expect("clap requires --out");
     let text = match &a.config {
@@ -201,7 +244,7 @@ pub fn run(a: &Args) -> Result<()> {
         return Ok(());
     }
     let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-    report(train::run_many(runs, a.jobs, a.plain, &outputs), &dirs)
+    report(train::run_many(runs, jobs, a.plain, &outputs), &dirs)
 }
 
 fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<()> {
@@ -231,10 +274,10 @@ fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<(
     }
 }
 
-fn compare(a: &Args) -> Result<()> {
-    use crate::sweep::report::{self, Setting};
+fn compare(settings: &[String], a: &CompareOpts) -> Result<()> {
+    use psoc::sweep::report::{self, Setting};
     let mut groups = Vec::new();
-    for c in &a.compare {
+    for c in settings {
         let (label, dir) = c
             .split_once('=')
             .ok_or_else(|| Error::bad_input(format!("--compare `{c}`: expected LABEL=DIR")))?;
@@ -257,12 +300,12 @@ fn compare(a: &Args) -> Result<()> {
         });
     }
     // The first setting is the control of the tests.
-    let r = report::analyze(&groups, Some(0), &a.column, a.last.max(1))?;
+    let r = report::analyze(&groups, Some(0), &a.column, a.last.get())?;
     print!("{}", r.markdown());
     if let Some(p) = &a.svg {
         let y = format!("{} (mean, 95% band over seeds)", a.column);
         let svg = report::curves_svg(&r.curves, &a.column, &y, false)?;
-        crate::report::write_atomic(p, svg.as_bytes())?;
+        psoc::report::write_atomic(p, svg.as_bytes())?;
     }
     Ok(())
 }

@@ -1,9 +1,9 @@
 //! `psoc validate`: the model's values of the quantities the PCMOS literature published,
 //! each judged PASS, FAIL, CALIBRATED or NOT MODELLED (`docs/VALIDATION.md`).
 
-use crate::error::{Error, Result};
-use crate::report::{pretty_json, write_atomic};
-use crate::validate::{PublishedFile, Report};
+use psoc::error::{Error, Result};
+use psoc::report::{pretty_json, write_atomic};
+use psoc::validate::{PublishedFile, Report};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -54,7 +54,7 @@ pub fn run(a: &Args) -> Result<()> {
         } else if new != old {
             return Err(Error {
                 field: None,
-                kind: crate::error::ErrorKind::TestFailed,
+                kind: psoc::error::ErrorKind::TestFailed,
                 message: format!(
                     "{}: the generated block is out of date; run `psoc validate --update-doc {}`",
                     doc.display(),

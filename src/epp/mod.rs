@@ -18,6 +18,7 @@
 //! * [`gamma`]: Γ measured from two ledgers (eq. 4) and predicted in closed form (eq. 5);
 //! * [`versus`]: an architecture against its competitor (PCMOS against CMOS), whole system and
 //!   coprocessor alone, side by side;
+//! * [`demand`]: `psoc simulate`'s run, a steady demand of mask bits, and its report;
 //! * [`synthetic`]: the synthetic workload (R requests of B bits after H host cycles), its
 //!   evaluation on every architecture and the flux sweep (Figure 5's analogue).
 //!
@@ -31,6 +32,7 @@ pub mod apps_report;
 pub mod archs;
 pub mod bayesnet;
 pub mod bayesnet_report;
+pub mod demand;
 pub mod gamma;
 pub mod hyperenc;
 pub mod pca;

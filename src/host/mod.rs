@@ -6,7 +6,8 @@
 //!   weights and a calibration set (`auto`);
 //! * [`engine`]: [`FixedMlp`]: a network quantized from a float [`Mlp`], its forward pass, its cost in
 //!   MACs, cycles and memory reads ([`ForwardCost`]), and the error bound of its outputs;
-//! * [`run`]: the `psoc host run` workload (N forward passes with ideal or hardware masks).
+//! * [`run`]: the `psoc host run` workload (N forward passes with ideal or hardware masks);
+//!   [`run_text`]: its text report.
 //!
 //! Arithmetic (see `docs/host.md`). Weights, biases and activations are W-bit words with F
 //! fraction bits. A layer accumulates its bias (shifted to 2F fraction bits) and the exact
@@ -24,6 +25,7 @@ pub mod engine;
 pub mod formats;
 pub mod qformat;
 pub mod run;
+pub mod run_text;
 pub mod tanh;
 
 pub use engine::{FixedMlp, ForwardCost, HostScratch, LayerError, Saturations};

@@ -9,7 +9,7 @@ use std::io::Write;
 use std::path::Path;
 
 /// What `dump` writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DumpFormat {
     /// The payload bytes as stored (bit k in byte k/8, LSB first), for `dieharder -g 201 -f`.
     Raw,
@@ -17,6 +17,21 @@ pub enum DumpFormat {
     Ascii,
     /// A VCD waveform: the coprocessor clock and one L-bit `mask` vector per cycle.
     Vcd,
+}
+
+/// The names of the formats, as `--format` takes them.
+pub const DUMP_FORMATS: [&str; 3] = ["raw", "ascii", "vcd"];
+
+impl std::str::FromStr for DumpFormat {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<DumpFormat> {
+        match s {
+            "raw" => Ok(DumpFormat::Raw),
+            "ascii" => Ok(DumpFormat::Ascii),
+            "vcd" => Ok(DumpFormat::Vcd),
+            _ => Err(Error::field("format", s, &DUMP_FORMATS.join(", "))),
+        }
+    }
 }
 
 /// Standard output, or a file that appears at its path only when complete.

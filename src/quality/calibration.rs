@@ -150,7 +150,48 @@ pub fn tabulate(source: &str, first_seed: u64, reports: &[Report]) -> Calibratio
     }
 }
 
+/// Every test's p-value and Holm-adjusted p-value per stream, as CSV (`seed,test,p_value,p_holm`;
+/// stream i has seed `first_seed + i`), what `psoc masks calibrate --pvalues` writes.
+pub fn pvalues_csv(first_seed: u64, reports: &[Report]) -> String {
+    let mut csv = String::from("seed,test,p_value,p_holm\n");
+    for (i, r) in reports.iter().enumerate() {
+        for t in &r.tests {
+            if let (Some(pv), Some(pa)) = (t.p_value, t.p_adjusted) {
+                csv += &format!("{},{},{pv:e},{pa:e}\n", first_seed + i as u64, t.name);
+            }
+        }
+    }
+    csv
+}
+
 impl CalibrationTable {
+    /// Passed when the battery and every test stay within their false-failure bounds; else a
+    /// failed test (exit 3) naming what went over.
+    pub fn verdict(&self) -> Result<()> {
+        let over: Vec<&str> = self
+            .tests
+            .iter()
+            .filter(|t| !t.within_bound)
+            .map(|t| t.name)
+            .collect();
+        if self.battery_within_bound && over.is_empty() {
+            return Ok(());
+        }
+        Err(Error {
+            field: None,
+            kind: crate::error::ErrorKind::TestFailed,
+            message: format!(
+                "false-failure rates above their bounds: {}{}",
+                if self.battery_within_bound {
+                    ""
+                } else {
+                    "the battery; "
+                },
+                over.join(", ")
+            ),
+        })
+    }
+
     /// The human table.
     pub fn render_text(&self) -> String {
         let mut s = format!(
@@ -278,4 +319,79 @@ mod tests {
         // α = 0.01, n = 1000: 0.01 + 3·√(0.0099/1000) = 0.019439.
         assert!((rate_bound(0.01, 1000) - 0.019439).abs() < 1e-6);
     }
+}
+
+/// What a detection search asks: `seeds` streams from `first_seed` tested at 2^k multiples of
+/// the lane count from `from_bits` to `max_bits`, until at least a share `power` of them fail.
+#[derive(Debug, Clone, Copy)]
+pub struct DetectionPlan {
+    pub first_seed: u64,
+    pub seeds: u64,
+    pub power: f64,
+    pub from_bits: u64,
+    pub max_bits: u64,
+    pub alpha: f64,
+}
+
+impl DetectionPlan {
+    /// Seeds in [1, 1000], power in (0, 1], 1 ≤ from ≤ max ≤ 2^31.
+    pub fn check(&self) -> Result<()> {
+        if !(1..=1000).contains(&self.seeds) {
+            return Err(Error::out_of_range("seeds", self.seeds, "[1, 1000]"));
+        }
+        if !(self.power > 0.0 && self.power <= 1.0) {
+            return Err(Error::out_of_range("power", self.power, "(0, 1]"));
+        }
+        let (from, max) = (self.from_bits, self.max_bits);
+        if !(1..=super::battery::MAX_BITS).contains(&max) || from == 0 || from > max {
+            return Err(Error::out_of_range(
+                "from_bits",
+                format!("{from} (max_bits {max})"),
+                &format!("1 ≤ from_bits ≤ max_bits ≤ 2^31 = {}", super::battery::MAX_BITS),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The bits a source needs before the battery catches it: the battery `battery(seed, bits)` on
+/// each stream at doubling lengths (whole cycles of `lanes`), each step handed to `on_step` as
+/// it is done, until a share `plan.power` of the streams fail or `plan.max_bits` is passed.
+pub fn detect(
+    source: &str,
+    keep_p: f64,
+    lanes: u32,
+    plan: &DetectionPlan,
+    battery: impl Fn(u64, u64) -> Result<Report>,
+    on_step: &mut dyn FnMut(&DetectionStep),
+) -> Result<Detection> {
+    plan.check()?;
+    let lanes = u64::from(lanes);
+    let mut steps = Vec::new();
+    let mut detected = None;
+    let mut n = plan.from_bits.div_ceil(lanes) * lanes;
+    while n <= plan.max_bits {
+        let reports = (0..plan.seeds)
+            .map(|i| battery(plan.first_seed + i, n))
+            .collect::<Result<Vec<_>>>()?;
+        let step = DetectionStep::of(n, &reports);
+        on_step(&step);
+        let hit = step.share >= plan.power;
+        steps.push(step);
+        if hit {
+            detected = Some(n);
+            break;
+        }
+        n *= 2;
+    }
+    Ok(Detection {
+        source: source.to_string(),
+        keep_p,
+        first_seed: plan.first_seed,
+        seeds: plan.seeds,
+        alpha: plan.alpha,
+        power: plan.power,
+        steps,
+        detected_at_bits: detected,
+    })
 }

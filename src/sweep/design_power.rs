@@ -464,6 +464,25 @@ impl DesignPower {
     }
 }
 
+/// A design's seeds as `sweep power --pilot --out` writes them: `power.md`, `power.csv`, `power.json`, no figure.
+impl super::study::Study for DesignPower {
+    fn stem(&self) -> &'static str {
+        "power"
+    }
+    fn heading(&self) -> &'static str {
+        ""
+    }
+    fn markdown(&self) -> String {
+        DesignPower::markdown(self)
+    }
+    fn csv(&self) -> String {
+        DesignPower::csv(self)
+    }
+    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
+        Ok(Vec::new())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

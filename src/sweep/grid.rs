@@ -127,6 +127,14 @@ fn default_power() -> f64 {
     0.8
 }
 impl Decision {
+    /// The control setting as (axis, value text) pairs, as `--control` gives them.
+    pub fn control_text(&self) -> Vec<(String, String)> {
+        self.control
+            .iter()
+            .map(|(k, v)| (k.clone(), value_text(v)))
+            .collect()
+    }
+
     /// Check the ranges; errors name the field as `decision.<field>` in `origin`.
     pub fn validate(&self, origin: &str) -> Result<()> {
         let ctx = |e: Error| e.context(origin.to_string());

@@ -428,3 +428,27 @@ pub fn standing(plan: &Plan, l: &Looks) -> Result<Vec<Standing>> {
         .map(|i| (lay.settings[i].clone(), dec[i]))
         .collect())
 }
+
+/// What `psoc sweep status` says of a decision grid's looks: how many are taken, what the next
+/// wants, and each setting's standing.
+pub fn summary(p: &Plan) -> Result<String> {
+    let l = read(p)?;
+    let (next, want) = wanted(p, &l)?;
+    let d = p.decision.as_ref().expect("a decision grid");
+    let mut s = format!("looks: {} of {} taken; ", l.looks.len(), d.seeds.looks());
+    s += &match next {
+        Some(k) => format!(
+            "look {k} ({} seeds per open setting) wants {} runs\n",
+            d.seeds.n_at(k),
+            want.iter().filter(|w| **w).count()
+        ),
+        None => "every comparison is decided\n".into(),
+    };
+    for (setting, at) in standing(p, &l)? {
+        s += &match at {
+            Some((v, k)) => format!("  {setting}: {} at look {k}\n", v.name()),
+            None => format!("  {setting}: open\n"),
+        };
+    }
+    Ok(s)
+}

@@ -10,6 +10,7 @@
 //! * [`slurm`]: the job-array script and its submission;
 //! * [`report`]: settings, curves with 95% bands, final values, Welch and Holm, energy;
 //! * [`scores`]: `scores.json`, every setting's runs × tasks scores in rliable's shape;
+//! * [`grid_report`]: `psoc sweep report`'s whole job: reports per facet, decisions, studies, scores;
 //! * [`looks`]: a decision grid's looks: the runs wanted now, each look's tests and verdicts;
 //! * [`design`]: a grid's design: families of comparisons, their tests, pairing, allocation;
 //! * [`decide`]: a design grid's looks, recorded in decisions.json, and its verdict words;
@@ -38,6 +39,7 @@ pub mod design_power;
 pub mod design_report;
 pub mod exec;
 pub mod grid;
+pub mod grid_report;
 pub mod lock;
 pub mod looks;
 pub mod meta;

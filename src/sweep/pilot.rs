@@ -530,6 +530,25 @@ impl Pilot {
     }
 }
 
+/// The pilot as `sweep pilot --out` writes it: `pilot.md`, `pilot.csv`, `pilot.json`, no figure.
+impl super::study::Study for Pilot {
+    fn stem(&self) -> &'static str {
+        "pilot"
+    }
+    fn heading(&self) -> &'static str {
+        ""
+    }
+    fn markdown(&self) -> String {
+        Pilot::markdown(self)
+    }
+    fn csv(&self) -> String {
+        Pilot::csv(self)
+    }
+    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
+        Ok(Vec::new())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -49,6 +49,46 @@ pub struct Power {
     pub rows: Vec<Row>,
 }
 
+/// The seeds table of the grid `p` (its folder `dir`, for messages): the metric, δ, control
+/// and column given, each defaulting to the grid's `decision` (the column, without one, to
+/// `AverageReturn`); an error naming the field when neither gives it.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_seeds_of_grid(
+    p: &super::plan::Plan,
+    dir: &std::path::Path,
+    metric: Option<Metric>,
+    delta: Option<f64>,
+    control: &[(String, String)],
+    column: Option<&str>,
+    alpha: f64,
+    power: f64,
+) -> Result<Power> {
+    let d = p.decision.as_ref();
+    let missing = |what: &str| {
+        Error::in_field(
+            what,
+            format!(
+                "required, since {} has no `decision` to take it from",
+                dir.display()
+            ),
+        )
+    };
+    let metric = metric.or(d.map(|d| d.metric)).ok_or_else(|| missing("metric"))?;
+    let delta = delta.or(d.map(|d| d.delta)).ok_or_else(|| missing("delta"))?;
+    let control = match (control.is_empty(), d) {
+        (false, _) => control.to_vec(),
+        (true, Some(d)) => d.control_text(),
+        (true, None) => return Err(missing("control")),
+    };
+    let column = column
+        .map(str::to_string)
+        .or(d.map(|d| d.column.clone()))
+        .unwrap_or_else(|| crate::train::column::AVERAGE_RETURN.into());
+    let (settings, ctrl) = super::report::plan_settings(p, &control)?;
+    let ctrl = ctrl.ok_or_else(|| missing("control"))?;
+    plan_seeds(&settings, ctrl, &column, metric, delta, alpha, power)
+}
+
 /// Plan the seeds of every comparison of `settings` with `control`.
 #[allow(clippy::too_many_arguments)]
 pub fn plan_seeds(
@@ -184,5 +224,24 @@ impl Power {
             ]);
         }
         s
+    }
+}
+
+/// The seeds table as `sweep power --out` writes it: `power.md`, `power.csv`, `power.json`, no figure.
+impl super::study::Study for Power {
+    fn stem(&self) -> &'static str {
+        "power"
+    }
+    fn heading(&self) -> &'static str {
+        ""
+    }
+    fn markdown(&self) -> String {
+        Power::markdown(self)
+    }
+    fn csv(&self) -> String {
+        Power::csv(self)
+    }
+    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
+        Ok(Vec::new())
     }
 }

@@ -770,7 +770,10 @@ fn application_workloads_cli() {
         ),
         (vec!["epp", "rnn", "--keep", "0.8"], "--keep"),
         (vec!["epp", "pca", "--size", "2000"], "--size"),
-        (vec!["epp", "pca", "--size", "1024", "--steps", "1000"], "× steps 1000"),
+        (
+            vec!["epp", "pca", "--size", "1024", "--steps", "1000"],
+            "× steps 1000",
+        ),
         (vec!["epp", "pca", "--steps", "0"], "--steps"),
         (vec!["epp", "pca", "--noise", "0.5"], "--noise"),
         (vec!["epp", "pca", "--noise", "-0.1"], "--noise"),
