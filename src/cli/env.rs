@@ -1,13 +1,11 @@
 //! `psoc env rollout`: replay an action sequence in a MuJoCo task from an exact state, for
 //! checking the environments against Gymnasium (see `scripts/gym_reference.py`).
 
-use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args as ClapArgs, Subcommand};
-use serde::{Deserialize, Serialize};
 
-use psoc::env::{self, Step};
+use psoc::env;
 use psoc::error::{Error, Result};
 
 /// Run the MuJoCo environments (Hopper-v5, HalfCheetah-v5).
@@ -42,43 +40,8 @@ pub struct RolloutArgs {
     pub out: PathBuf,
 }
 
-/// The starting state of a rollout.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct State {
-    pub qpos: Vec<f64>,
-    pub qvel: Vec<f64>,
-}
-
-/// What `psoc env rollout` writes.
-#[derive(Debug, Serialize)]
-pub struct Rollout<'a> {
-    pub env: &'a str,
-    pub steps: Vec<Step>,
-}
-
-pub fn run(args: &Args) -> Result<()> {
-    match &args.cmd {
-        EnvCmd::Rollout(a) => rollout_cmd(a),
-    }
-}
-
 fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
-    let mut env = env::make(&a.env)?;
-    let state: State = read_json(&a.state)?;
-    let actions: Vec<Vec<f64>> = read_json(&a.actions)?;
-    // Check every action before stepping, so a bad file fails whole instead of half-run.
-    for (i, act) in actions.iter().enumerate() {
-        env::check_action(env.name(), act, env.action_dim())
-            .map_err(|e| e.context(format!("`[{i}]`")).in_file(&a.actions))?;
-    }
-    env.reset_to(&state.qpos, &state.qvel)
-        .map_err(|e| e.in_file(&a.state))?;
-    let steps = env::rollout(env.as_mut(), &actions)?;
-    let doc = Rollout {
-        env: env.name(),
-        steps,
-    };
+    let doc = env::replay::rollout_files(&a.env, &a.state, &a.actions)?;
     let mut text =
         serde_json::to_string(&doc).map_err(|e| Error::internal(format!("serialising the rollout: {e}")))?;
     text.push('\n');
@@ -92,11 +55,8 @@ fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
     Ok(())
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let at = e.path().to_string();
-        Error::bad_input(format!("`{at}`: {}", e.inner())).in_file(path)
-    })
+pub fn run(args: &Args) -> Result<()> {
+    match &args.cmd {
+        EnvCmd::Rollout(a) => rollout_cmd(a),
+    }
 }

@@ -217,19 +217,12 @@ pub fn run(a: &Args) -> Result<()> {
         )),
         None => None,
     };
-    let ov = a.settings.overrides.clone();
-    let seed_list = match &a.settings.seeds {
-        Some(s) => s.clone(),
-        None => vec![TrainConfig::resolve(text.as_ref().map(|(t, n)| (t.as_str(), n.as_str())), &ov)?.seed],
-    };
-    let mut runs = Vec::new();
-    for &s in &seed_list {
-        let mut ov = ov.clone();
-        ov.push(("seed", json!(s)));
-        let cfg = TrainConfig::resolve(text.as_ref().map(|(t, n)| (t.as_str(), n.as_str())), &ov)?;
-        let dir = train::folders::seed_folder(&out, s, seed_list.len());
-        runs.push((cfg, dir, false));
-    }
+    let config = text.as_ref().map(|(t, n)| (t.as_str(), n.as_str()));
+    let mut runs: Vec<(TrainConfig, PathBuf, bool)> =
+        train::folders::seed_runs(config, &a.settings.overrides, a.settings.seeds.as_deref(), &out)?
+            .into_iter()
+            .map(|(c, d)| (c, d, false))
+            .collect();
     if runs.len() == 1 {
         let (cfg, dir, _) = runs.pop().unwrap();
         let rep = Reporter::auto("", a.plain);

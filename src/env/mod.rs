@@ -23,7 +23,8 @@
 //! * [`hopper`], [`half_cheetah`] (feature `mujoco`): the Gymnasium v5 tasks, over the shared
 //!   MuJoCo core and its safe simulation wrapper [`sim`];
 //! * [`point_mass`], [`pendulum`]: small built-in tasks (no MuJoCo) for the learning tests;
-//! * [`registry`]: the tasks by name; [`id`]: a task's name, checked once ([`EnvId`]).
+//! * [`registry`]: the tasks by name; [`id`]: a task's name, checked once ([`EnvId`]);
+//! * [`replay`]: `psoc env rollout`'s replay of an action file from a state file.
 //!
 //! Offers the learners an environment by name. Depends only on the error type.
 
@@ -37,6 +38,7 @@ pub mod id;
 pub mod pendulum;
 pub mod point_mass;
 pub mod registry;
+pub mod replay;
 #[cfg(feature = "mujoco")]
 pub mod sim;
 pub mod task;

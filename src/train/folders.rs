@@ -45,6 +45,30 @@ pub fn run_folders(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(found)
 }
 
+/// The runs `psoc train` starts: the settings resolved from the defaults, the file `config`
+/// (its text and a name for errors) and the overrides, once per seed of `seeds` (each in its
+/// `seed-S/` folder of `out` when there are several) or once at the resolved seed in `out`.
+pub fn seed_runs(
+    config: Option<(&str, &str)>,
+    overrides: &[(&str, serde_json::Value)],
+    seeds: Option<&[u64]>,
+    out: &Path,
+) -> Result<Vec<(super::config::TrainConfig, PathBuf)>> {
+    use super::config::TrainConfig;
+    let seed_list = match seeds {
+        Some(s) => s.to_vec(),
+        None => vec![TrainConfig::resolve(config, overrides)?.seed],
+    };
+    let mut runs = Vec::new();
+    for &s in &seed_list {
+        let mut ov = overrides.to_vec();
+        ov.push(("seed", serde_json::json!(s)));
+        let cfg = TrainConfig::resolve(config, &ov)?;
+        runs.push((cfg, seed_folder(out, s, seed_list.len())));
+    }
+    Ok(runs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

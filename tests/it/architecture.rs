@@ -210,7 +210,11 @@ fn referenced_paths(src: &Source) -> Vec<Vec<String>> {
         }
     }
     // The binary's `cli` modules reach the library as `psoc::`, which names the same files.
-    for (anchor, base) in [("crate::", Vec::new()), ("psoc::", Vec::new()), ("super::", parent)] {
+    for (anchor, base) in [
+        ("crate::", Vec::new()),
+        ("psoc::", Vec::new()),
+        ("super::", parent),
+    ] {
         let mut from = 0;
         while let Some(k) = code[from..].find(anchor) {
             let at = from + k;
