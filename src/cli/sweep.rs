@@ -1,14 +1,16 @@
 //! `psoc sweep`: plan a grid of training runs, run it here or as a Slurm job array, follow it,
 //! and report it with confidence intervals (`docs/sweeps.md`).
 
-use crate::error::{Error, Result};
-use crate::study::output::Study as _;
-use crate::study::report;
-use crate::sweep::exec::{self, RunOptions};
-use crate::sweep::grid::value_text;
-use crate::sweep::plan::{self, Planned};
-use crate::sweep::slurm::{self, SlurmOptions};
 use clap::{Args as ClapArgs, Subcommand};
+use psoc::error::{Error, Result};
+use psoc::sweep::exec::{self, RunOptions};
+use psoc::study::grid_report::GridReport;
+use psoc::sweep::metric::Metric;
+use psoc::study::pilot::Protocol;
+use psoc::sweep::plan::{self, Planned};
+use psoc::study::report;
+use psoc::sweep::slurm::{self, SlurmOptions};
+use psoc::study::output::Study as _;
 use std::path::{Path, PathBuf};
 
 /// Grids of training runs; see docs/sweeps.md.
@@ -83,7 +85,7 @@ pub enum Cmd {
         #[arg(long, value_name = "AXIS=VALUE,…", value_delimiter = ',', value_parser = axis_value)]
         control: Vec<(String, String)>,
         /// The progress.csv column. Default AverageReturn.
-        #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
+        #[arg(long, default_value = psoc::train::column::AVERAGE_RETURN)]
         column: String,
         /// Epochs at the end averaged into a run's final value. Default 10.
         #[arg(long, default_value_t = 10)]
@@ -98,20 +100,20 @@ pub enum Cmd {
         #[arg(long, value_enum)]
         study: Vec<Study>,
         /// Actor-workload forward passes behind each point's Γ (pareto). Default 100000.
-        #[arg(long, default_value_t = crate::study::pareto::DEFAULT_FORWARDS)]
+        #[arg(long, default_value_t = psoc::study::pareto::DEFAULT_FORWARDS)]
         forwards: u64,
         /// Relative energy difference counted as a tie on the fronts (pareto). Default 0.01.
-        #[arg(long, default_value_t = crate::study::pareto::DEFAULT_COST_TOLERANCE)]
+        #[arg(long, default_value_t = psoc::study::pareto::DEFAULT_COST_TOLERANCE)]
         front_tolerance: f64,
         /// Bits the battery draws per setting (tolerance). Default 2^20.
-        #[arg(long, default_value_t = crate::study::tolerance::DEFAULT_BATTERY_BITS)]
+        #[arg(long, default_value_t = psoc::study::tolerance::DEFAULT_BATTERY_BITS)]
         battery_bits: u64,
         /// The battery's family-wise α (tolerance). Default 0.01.
-        #[arg(long, default_value_t = crate::study::tolerance::DEFAULT_BATTERY_ALPHA)]
+        #[arg(long, default_value_t = psoc::study::tolerance::DEFAULT_BATTERY_ALPHA)]
         battery_alpha: f64,
         /// Streams the battery tests per setting (tolerance), seeds study-seed, study-seed + 1, …
         /// Default 5.
-        #[arg(long, default_value_t = crate::study::tolerance::DEFAULT_BATTERY_STREAMS)]
+        #[arg(long, default_value_t = psoc::study::tolerance::DEFAULT_BATTERY_STREAMS)]
         battery_streams: usize,
         /// Seed of the studies' own draws: the actor workload and the battery's first stream,
         /// and of the bootstrap intervals. Default 1.
@@ -120,12 +122,12 @@ pub enum Cmd {
         /// Decide the comparisons under this metric (final:K, auc, auc-half) with one look
         /// at all finished seeds; a grid with a `decision` uses its own. Needs --delta.
         #[arg(long, requires = "delta")]
-        metric: Option<String>,
+        metric: Option<Metric>,
         /// The equivalence margin ±δ in the metric's units (with --metric).
         #[arg(long, requires = "metric")]
         delta: Option<f64>,
         /// Bootstrap replications of the IQM and probability-of-improvement intervals.
-        #[arg(long, default_value_t = crate::study::verdicts::DEFAULT_BOOTSTRAP_REPS)]
+        #[arg(long, default_value_t = psoc::study::verdicts::DEFAULT_BOOTSTRAP_REPS)]
         bootstrap_reps: usize,
     },
     /// The pilot analysis: candidate evaluation protocols and metrics replayed on finished
@@ -139,12 +141,12 @@ pub enum Cmd {
         /// A candidate protocol: every=K,last=M,episodes=E (repeatable). Default: rllab's
         /// (every=1) and a set of cheaper ones.
         #[arg(long)]
-        protocol: Vec<String>,
+        protocol: Vec<Protocol>,
         /// A candidate metric: final:K, auc, auc-half (repeatable). Default all three, K = 10.
         #[arg(long)]
-        metric: Vec<String>,
+        metric: Vec<Metric>,
         /// The progress.csv column scored. Default AverageReturn.
-        #[arg(long, default_value = crate::train::column::AVERAGE_RETURN)]
+        #[arg(long, default_value = psoc::train::column::AVERAGE_RETURN)]
         column: String,
         /// δ as a fraction of the control's mean. Default 0.15.
         #[arg(long, default_value_t = 0.15)]
@@ -162,7 +164,7 @@ pub enum Cmd {
         dir: PathBuf,
         /// The metric: final:K, auc, auc-half (default: the grid's decision metric).
         #[arg(long)]
-        metric: Option<String>,
+        metric: Option<Metric>,
         /// The margin δ in the metric's units (default: the grid's decision δ).
         #[arg(long)]
         delta: Option<f64>,
@@ -193,8 +195,8 @@ pub enum Cmd {
         dir: PathBuf,
         /// Which policy.json files to keep: all (every one in the folders) or first (per setting
         /// the finished run with the smallest seed, the store's rule).
-        #[arg(long, value_enum, default_value = "all")]
-        policies: crate::sweep::pack::Policies,
+        #[arg(long, default_value = "all")]
+        policies: psoc::sweep::pack::Policies,
         /// Leave the packed files in their folders.
         #[arg(long)]
         keep_folders: bool,
@@ -260,42 +262,12 @@ fn power_of_design(dir: &Path, pilots: &[PathBuf], out: Option<&Path>) -> Result
     std::env::set_current_dir(&here).map_err(|e| Error::io_read(&here, e))?;
     let abs = plan::enter(dir)?;
     let p = plan::load(&abs)?;
-    let t = crate::study::design_power::plan_design(&p, &loaded)?;
+    let t = psoc::study::design_power::plan_design(&p, &loaded)?;
     print!("{}", t.markdown());
     if let Some(o) = out {
-        let o = here.join(o);
-        crate::report::write_atomic(
-            &o.join("power.md"),
-            format!("# Power of the design\n\n{}", t.markdown()).as_bytes(),
-        )?;
-        crate::report::write_atomic(&o.join("power.csv"), t.csv().as_bytes())?;
-        crate::report::write_json(&o.join("power.json"), &t)?;
+        t.write(&here.join(o), "Power of the design")?;
     }
     Ok(())
-}
-
-/// What `sweep status` says of a decision grid's looks.
-fn looks_summary(p: &plan::Plan) -> Result<String> {
-    use crate::sweep::looks;
-    let l = looks::read(p)?;
-    let (next, want) = looks::wanted(p, &l)?;
-    let d = p.decision.as_ref().expect("a decision grid");
-    let mut s = format!("looks: {} of {} taken; ", l.looks.len(), d.seeds.looks());
-    s += &match next {
-        Some(k) => format!(
-            "look {k} ({} seeds per open setting) wants {} runs\n",
-            d.seeds.n_at(k),
-            want.iter().filter(|w| **w).count()
-        ),
-        None => "every comparison is decided\n".into(),
-    };
-    for (setting, at) in looks::standing(p, &l)? {
-        s += &match at {
-            Some((v, k)) => format!("  {setting}: {} at look {k}\n", v.name()),
-            None => format!("  {setting}: open\n"),
-        };
-    }
-    Ok(s)
 }
 
 pub fn run(a: &Args) -> Result<()> {
@@ -387,7 +359,7 @@ pub fn run(a: &Args) -> Result<()> {
                 }
                 print!(
                     "{}",
-                    crate::report::render_table(&["index", "folder", "state", "epochs", "note"], &rows)
+                    psoc::report::render_table(&["index", "folder", "state", "epochs", "note"], &rows)
                 );
                 println!(
                     "{} runs: {} done, {} running, {} pending, {} failed; {ed} of {et} epochs done",
@@ -398,10 +370,10 @@ pub fn run(a: &Args) -> Result<()> {
                     count("failed")
                 );
                 if p.decision.is_some() {
-                    print!("{}", looks_summary(&p)?);
+                    print!("{}", psoc::sweep::looks::summary(&p)?);
                 }
                 if p.design.is_some() {
-                    print!("{}", crate::sweep::decide::status_text(&p)?);
+                    print!("{}", psoc::sweep::decide::status_text(&p)?);
                 }
             }
             Ok(())
@@ -454,122 +426,26 @@ pub fn run(a: &Args) -> Result<()> {
             delta,
             bootstrap_reps,
         } => {
-            // The studies' arguments are checked before any file is written.
-            crate::study::pareto::check_args(*forwards, *front_tolerance)?;
-            crate::study::tolerance::check_args(*battery_bits, *battery_alpha, *battery_streams)?;
-            let seeds: Vec<u64> = (0..*battery_streams as u64)
-                .map(|k| study_seed.wrapping_add(k))
-                .collect();
-            let here =
-                std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
-            let out = out.as_ref().map(|o| here.join(o));
-            let abs = plan::enter(dir)?;
-            let p = plan::load(&abs)?;
-            let mut control = control.clone();
-            let design = match (&p.decision, metric, delta) {
-                (Some(_), Some(_), _) => {
-                    return Err(Error::bad_input(
-                        "--metric: this grid names its primary metric and δ in its `decision`; drop --metric and --delta",
-                    ));
-                }
-                (Some(d), None, _) => {
-                    if control.is_empty() {
-                        control = d
-                            .control
-                            .iter()
-                            .map(|(k, v)| (k.clone(), value_text(v)))
-                            .collect();
-                    }
-                    Some(d.clone())
-                }
-                (None, Some(m), Some(dl)) => Some(crate::study::verdicts::adhoc_design(column, m, *dl)?),
-                _ => None,
+            let o = GridReport {
+                dir: dir.clone(),
+                out: out.clone(),
+                control: control.clone(),
+                column: column.clone(),
+                last: *last,
+                by: by.clone(),
+                pareto: study.contains(&Study::Pareto),
+                tolerance: study.contains(&Study::Tolerance),
+                forwards: *forwards,
+                front_tolerance: *front_tolerance,
+                battery_bits: *battery_bits,
+                battery_alpha: *battery_alpha,
+                battery_streams: *battery_streams,
+                study_seed: *study_seed,
+                metric: *metric,
+                delta: *delta,
+                bootstrap_reps: *bootstrap_reps,
             };
-            if design.is_some() && control.is_empty() {
-                return Err(Error::bad_input(
-                    "--metric: deciding needs a control; give --control AXIS=VALUE",
-                ));
-            }
-            let out = out.unwrap_or_else(|| abs.join("report"));
-            // rliable's score_dict over the whole grid (the environments are its tasks), under the
-            // primary metric when there is one, else the report's final value.
-            let how = match &design {
-                Some(d) => crate::study::scores::Score::Metric {
-                    column: d.column.clone(),
-                    metric: d.metric,
-                },
-                None => crate::study::scores::Score::Final {
-                    column: column.clone(),
-                    last: *last,
-                },
-            };
-            let scores = crate::study::scores::scores(&p, &how)?;
-            let facets = report::facets(&p, by.as_deref())?;
-            for (name, sub) in &facets {
-                let (settings, ctrl) = report::plan_settings(sub, &control)
-                    .map_err(|e| if name.is_empty() { e } else { e.context(name) })?;
-                if settings.iter().all(|s| s.runs.is_empty()) {
-                    return Err(Error::bad_input(format!(
-                        "{}: no run is finished yet; nothing to report",
-                        dir.display()
-                    )));
-                }
-                let r = report::analyze(&settings, ctrl, column, *last)?;
-                let decided = match (&design, ctrl) {
-                    (Some(d), Some(c)) => Some(crate::study::verdicts::decide(
-                        sub,
-                        &settings,
-                        c,
-                        d,
-                        *bootstrap_reps,
-                        *study_seed,
-                    )?),
-                    _ => None,
-                };
-                let (dest, title) = if name.is_empty() {
-                    (out.clone(), format!("sweep {}", p.name))
-                } else {
-                    (out.join(name), format!("sweep {}, {name}", p.name))
-                };
-                let mut files = r.write(&dest, &title)?;
-                if !name.is_empty() {
-                    println!("## {name}\n");
-                }
-                print!("{}", r.markdown());
-                if let Some(d) = &decided {
-                    files.extend(d.write(&dest, &title)?);
-                    print!("\n{}", d.markdown());
-                }
-                if study.contains(&Study::Pareto) {
-                    let f =
-                        crate::study::pareto::study(&r, &settings, *forwards, *study_seed, *front_tolerance)?;
-                    files.extend(f.write(&dest, &title)?);
-                    print!("\n{}", f.markdown());
-                }
-                if study.contains(&Study::Tolerance) {
-                    let t =
-                        crate::study::tolerance::study(&r, &settings, *battery_bits, *battery_alpha, &seeds)?;
-                    files.extend(t.write(&dest, &title)?);
-                    print!("\n{}", t.markdown());
-                }
-                let files = files.join(", ");
-                println!("\nwritten to {} ({files})\n", dest.display());
-            }
-            if p.design.is_some() {
-                use crate::study::output::Study as _;
-                let dr = crate::study::design_report::report(&p)?;
-                let files = dr.write(&out, &format!("sweep {}", p.name))?.join(", ");
-                print!("\n{}", dr.markdown());
-                println!("\nwritten to {} ({files})\n", out.display());
-            }
-            let files = scores.write(&out)?.join(", ");
-            println!(
-                "rliable's scores ({}; tasks {}) written to {} ({files})",
-                scores.score,
-                scores.tasks.join(", "),
-                out.display()
-            );
-            Ok(())
+            o.run(&mut |t| print!("{t}"))
         }
         Cmd::Power {
             dir,
@@ -590,43 +466,19 @@ pub fn run(a: &Args) -> Result<()> {
             let out = out.as_ref().map(|o| here.join(o));
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let d = p.decision.as_ref();
-            let missing = |what: &str| {
-                Error::bad_input(format!(
-                    "--{what}: required, since {} has no `decision` to take it from",
-                    dir.display()
-                ))
-            };
-            let metric = match (metric, d) {
-                (Some(m), _) => crate::sweep::metric::Metric::parse(m)?,
-                (None, Some(d)) => d.metric,
-                (None, None) => return Err(missing("metric")),
-            };
-            let delta = delta.or(d.map(|d| d.delta)).ok_or_else(|| missing("delta"))?;
-            let control = match (control.is_empty(), d) {
-                (false, _) => control.clone(),
-                (true, Some(d)) => d
-                    .control
-                    .iter()
-                    .map(|(k, v)| (k.clone(), value_text(v)))
-                    .collect(),
-                (true, None) => return Err(missing("control")),
-            };
-            let column = column
-                .clone()
-                .or(d.map(|d| d.column.clone()))
-                .unwrap_or_else(|| crate::train::column::AVERAGE_RETURN.into());
-            let (settings, ctrl) = report::plan_settings(&p, &control)?;
-            let ctrl = ctrl.ok_or_else(|| missing("control"))?;
-            let t = crate::study::power::plan_seeds(&settings, ctrl, &column, metric, delta, *alpha, *power)?;
+            let t = psoc::study::power::plan_seeds_of_grid(
+                &p,
+                dir,
+                *metric,
+                *delta,
+                control,
+                column.as_deref(),
+                *alpha,
+                *power,
+            )?;
             print!("{}", t.markdown());
             if let Some(o) = out {
-                crate::report::write_atomic(
-                    &o.join("power.md"),
-                    format!("# Power\n\n{}", t.markdown()).as_bytes(),
-                )?;
-                crate::report::write_atomic(&o.join("power.csv"), t.csv().as_bytes())?;
-                crate::report::write_json(&o.join("power.json"), &t)?;
+                t.write(&o, "Power")?;
             }
             Ok(())
         }
@@ -639,23 +491,19 @@ pub fn run(a: &Args) -> Result<()> {
             max_episode_steps,
             out,
         } => {
-            use crate::study::pilot::{self, Protocol, Source};
-            use crate::sweep::metric::Metric;
+            use psoc::study::pilot::{self, Source};
             let protocols: Vec<Protocol> = if protocol.is_empty() {
                 DEFAULT_PROTOCOLS
                     .iter()
                     .map(|p| Protocol::parse(p))
                     .collect::<Result<_>>()?
             } else {
-                protocol
-                    .iter()
-                    .map(|p| Protocol::parse(p))
-                    .collect::<Result<_>>()?
+                protocol.clone()
             };
             let metrics: Vec<Metric> = if metric.is_empty() {
                 vec![Metric::Final(10), Metric::Auc, Metric::AucHalf]
             } else {
-                metric.iter().map(|m| Metric::parse(m)).collect::<Result<_>>()?
+                metric.clone()
             };
             let mut sources = Vec::new();
             for g in grids {
@@ -685,12 +533,7 @@ pub fn run(a: &Args) -> Result<()> {
             )?;
             print!("{}", r.markdown());
             if let Some(o) = out {
-                crate::report::write_atomic(
-                    &o.join("pilot.md"),
-                    format!("# Pilot\n\n{}", r.markdown()).as_bytes(),
-                )?;
-                crate::report::write_atomic(&o.join("pilot.csv"), r.csv().as_bytes())?;
-                crate::report::write_json(&o.join("pilot.json"), &r)?;
+                r.write(o, "Pilot")?;
             }
             Ok(())
         }
@@ -701,7 +544,7 @@ pub fn run(a: &Args) -> Result<()> {
         } => {
             let abs = plan::enter(dir)?;
             let p = plan::load(&abs)?;
-            let o = crate::sweep::pack::pack(&p, *policies, *keep_folders)?;
+            let o = psoc::sweep::pack::pack(&p, *policies, *keep_folders)?;
             let left: Vec<String> = o.left.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
             println!(
                 "{}: packed {} files of {} runs ({} bytes) into {} ({} bytes){}{}",
@@ -709,7 +552,7 @@ pub fn run(a: &Args) -> Result<()> {
                 o.files,
                 o.runs,
                 o.bytes_in,
-                crate::sweep::store::PACK_FILE,
+                psoc::sweep::store::PACK_FILE,
                 o.bytes_out,
                 if *keep_folders {
                     "; the folders are kept"
@@ -728,7 +571,7 @@ pub fn run(a: &Args) -> Result<()> {
             update_doc,
             check_doc,
         } => {
-            use crate::study::docblocks;
+            use psoc::study::docblocks;
             let exe =
                 std::env::current_exe().map_err(|e| Error::internal(format!("the psoc binary: {e}")))?;
             let root =
@@ -746,7 +589,7 @@ pub fn run(a: &Args) -> Result<()> {
                 let new = docblocks::splice(&old, &origin, &exe, &root)?;
                 if update {
                     if new != old {
-                        crate::report::write_atomic(doc, new.as_bytes())?;
+                        psoc::report::write_atomic(doc, new.as_bytes())?;
                     }
                     eprintln!(
                         "{origin}: generated blocks {}",
@@ -760,11 +603,11 @@ pub fn run(a: &Args) -> Result<()> {
             Ok(())
         }
         Cmd::Unpack { dir } => {
-            let n = crate::sweep::store::unpack(dir)?;
+            let n = psoc::sweep::store::unpack(dir)?;
             println!(
                 "{}: unpacked {n} files; {} removed",
                 dir.display(),
-                crate::sweep::store::PACK_FILE
+                psoc::sweep::store::PACK_FILE
             );
             Ok(())
         }

@@ -12,7 +12,8 @@ use super::signature::{DimSignature, MAX_LAG, OuReference, ou_reference, signatu
 use crate::error::{Error, Result};
 use crate::nn::position_name;
 use crate::train::acting::MaskPlan;
-use crate::train::config::{Algo, MaskSpec};
+use crate::mask::SourceSpec;
+use crate::train::config::Algo;
 use crate::train::sources::{build_source, plan_for, stream_lanes};
 use serde::Serialize;
 use std::path::Path;
@@ -78,20 +79,20 @@ impl Settings {
     pub fn validate(&self) -> Result<()> {
         if !(MIN_STEPS..=MAX_STEPS).contains(&self.steps) {
             return Err(Error::out_of_range(
-                "--steps",
+                "steps",
                 self.steps,
                 &format!("[{MIN_STEPS}, {MAX_STEPS}]"),
             ));
         }
         if !(MIN_PERMUTATIONS..=MAX_PERMUTATIONS).contains(&self.permutations) {
             return Err(Error::out_of_range(
-                "--permutations",
+                "permutations",
                 self.permutations,
                 &format!("[{MIN_PERMUTATIONS}, {MAX_PERMUTATIONS}]"),
             ));
         }
         if !(self.alpha > 0.0 && self.alpha <= 0.5) {
-            return Err(Error::out_of_range("--alpha", self.alpha, "(0, 0.5]"));
+            return Err(Error::out_of_range("alpha", self.alpha, "(0, 0.5]"));
         }
         Ok(())
     }
@@ -167,9 +168,9 @@ pub struct Exploration {
 
 fn architecture_of(plan: &MaskPlan) -> String {
     match plan.spec {
-        MaskSpec::Hw(_) => plan.model.name.clone(),
-        MaskSpec::Ideal => "ideal (xoshiro256++ Bernoulli, 2^-16)".into(),
-        MaskSpec::Trace(_) => "recorded trace".into(),
+        SourceSpec::Hw(_) => plan.model.name.clone(),
+        SourceSpec::Ideal => "ideal (xoshiro256++ Bernoulli, 2^-16)".into(),
+        SourceSpec::Trace { .. } => "recorded trace".into(),
     }
 }
 
@@ -178,23 +179,24 @@ fn architecture_of(plan: &MaskPlan) -> String {
 /// stage.
 pub fn explore(
     dir: &Path,
-    specs: &[String],
+    specs: &[SourceSpec],
     s: &Settings,
     progress: &mut dyn FnMut(&str),
 ) -> Result<Exploration> {
     s.validate()?;
     if specs.is_empty() {
-        return Err(Error::bad_input(
-            "--masks: no mask source given; valid: one or more of ideal, hw:FILE, trace:FILE",
+        return Err(Error::in_field(
+            "masks",
+            "no mask source given; valid: one or more of ideal, hw:FILE, trace:FILE",
         ));
     }
     let pol = load_run(dir)?;
-    let keep = pol.cfg.keep;
+    let keep = pol.cfg.keep.get();
     let plans = specs
         .iter()
         .map(|sp| plan_for(&pol.cfg, sp))
         .collect::<Result<Vec<_>>>()?;
-    let ideal_plan = plan_for(&pol.cfg, "ideal")?;
+    let ideal_plan = plan_for(&pol.cfg, &SourceSpec::Ideal)?;
     let env_seed = sub_seed(s.seed, 0, stream::ENV);
     progress(&format!(
         "clean path: {} steps of {} on {}",
@@ -205,7 +207,7 @@ pub fn explore(
     let path = clean_path(&pol, s.steps, env_seed)?;
     let bits = pol.net.mask_bits_per_sample();
     let measure = |index: usize, spec: &str, plan: &MaskPlan| -> Result<(SourceResult, Vec<Vec<f64>>)> {
-        let ctx = |e: Error| e.context(format!("--masks {spec}"));
+        let ctx = |e: Error| e.context(spec).in_field_context("masks");
         let seed = sub_seed(s.seed, index as u64, stream::MASKS);
         let src = build_source(plan, keep, seed).map_err(ctx)?;
         let keep_p = src.keep_p();
@@ -214,7 +216,7 @@ pub fn explore(
         // the trace's next N masks.
         let twin_seed = sub_seed(s.seed, index as u64, stream::TWIN);
         let twin_src = match plan.spec {
-            MaskSpec::Trace(_) => src,
+            SourceSpec::Trace { .. } => src,
             _ => build_source(plan, keep, twin_seed).map_err(ctx)?,
         };
         let (twin, _) = deltas(&pol, plan, &path, twin_src).map_err(ctx)?;
@@ -249,7 +251,7 @@ pub fn explore(
     let mut sources = Vec::with_capacity(specs.len());
     for (i, (spec, plan)) in specs.iter().zip(&plans).enumerate() {
         progress(&format!("source {}/{}: {spec}", i + 1, specs.len()));
-        let (mut r, cols) = measure(i + 1, spec, plan)?;
+        let (mut r, cols) = measure(i + 1, &spec.to_string(), plan)?;
         r.comparison = Some(compare(
             &cols,
             &ref_cols,
@@ -266,7 +268,7 @@ pub fn explore(
         format: FORMAT,
         run: RunInfo {
             dir: dir.display().to_string(),
-            env: pol.cfg.env.clone(),
+            env: pol.cfg.env.to_string(),
             algo: pol.cfg.algo,
             epochs: pol.epochs,
             keep,
@@ -313,7 +315,7 @@ mod tests {
             steps: 0,
             ..Settings::default()
         };
-        assert!(s.validate().unwrap_err().message.contains("--steps"));
+        assert!(s.validate().unwrap_err().message.contains("steps"));
         let s = Settings {
             steps: MAX_STEPS + 1,
             ..Settings::default()
@@ -323,6 +325,6 @@ mod tests {
             permutations: 10,
             ..Settings::default()
         };
-        assert!(s.validate().unwrap_err().message.contains("--permutations"));
+        assert!(s.validate().unwrap_err().message.contains("permutations"));
     }
 }

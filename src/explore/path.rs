@@ -28,7 +28,7 @@ use std::path::Path;
 /// are no masks to measure.
 pub fn load_run(dir: &Path) -> Result<RunPolicy> {
     let pol = load_policy(dir)?;
-    if pol.positions.is_empty() || pol.cfg.keep >= 1.0 {
+    if pol.positions.is_empty() || pol.cfg.keep.get() >= 1.0 {
         return Err(Error::bad_input(format!(
             "{}: fields `keep` = {} and `dropout_at` = `{}`: the run's actor has no dropout, so there are no \
              masks to measure; valid: keep in (0, 1) with dropout_at naming input or hidden layers",

@@ -18,6 +18,7 @@
 //! Depends on `stats`, `rng` (the Bernoulli words behind the simulated nulls), `mask` (a source's bits,
 //! a trace's) and the error type: the battery judges bits, wherever they came from.
 
+pub mod alpha;
 pub mod battery;
 pub mod bits;
 pub mod calibration;
@@ -29,6 +30,7 @@ pub mod sequence;
 pub mod spectral;
 pub mod verdict;
 
+pub use alpha::Alpha;
 pub use battery::{
     BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, STRUCTURE_TESTS, analyze, analyze_trace, analyze_with,
     default_weak,

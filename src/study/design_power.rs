@@ -39,7 +39,7 @@ fn match_key(cfg: &crate::train::TrainConfig) -> Result<String> {
         "host".into(),
         serde_json::to_value(cfg.host_kind()).map_err(|e| Error::internal(e.to_string()))?,
     );
-    if cfg.dropout_at == "none" || cfg.keep >= 1.0 {
+    if cfg.dropout_at.is_none() || cfg.keep.get() >= 1.0 {
         o.insert("dropout_at".into(), Value::from("none"));
         o.insert("keep".into(), Value::from(1.0));
     }
@@ -198,10 +198,13 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
         for c in &f.comparisons {
             let (a, b) = (&scores[c.arm], &scores[c.reference]);
             if a.len() < 2 || b.len() < 2 {
-                return Err(Error::bad_input(format!(
-                    "--pilot: family {}: {} or {} has fewer than two pilot runs; name a pilot grid that ran them",
-                    f.spec.name, lay.labels[c.arm], lay.labels[c.reference]
-                )));
+                return Err(Error::in_field(
+                    "pilot",
+                    format!(
+                        "family {}: {} or {} has fewer than two pilot runs; name a pilot grid that ran them",
+                        f.spec.name, lay.labels[c.arm], lay.labels[c.reference]
+                    ),
+                ));
             }
             let va: Vec<f64> = a.values().copied().collect();
             let vb: Vec<f64> = b.values().copied().collect();
@@ -433,5 +436,24 @@ impl DesignPower {
             ]);
         }
         s
+    }
+}
+
+/// A design's seeds as `sweep power --pilot --out` writes them: `power.md`, `power.csv`, `power.json`, no figure.
+impl super::output::Study for DesignPower {
+    fn stem(&self) -> &'static str {
+        "power"
+    }
+    fn heading(&self) -> &'static str {
+        ""
+    }
+    fn markdown(&self) -> String {
+        DesignPower::markdown(self)
+    }
+    fn csv(&self) -> String {
+        DesignPower::csv(self)
+    }
+    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
+        Ok(Vec::new())
     }
 }

@@ -239,6 +239,7 @@ pub fn check(doc: &str, new: &str, origin: &str) -> Result<()> {
         message: format!(
             "{origin}: line {line}: a generated block differs from its grid's report; run `psoc sweep doc --update-doc {origin}`"
         ),
+        field: None,
     })
 }
 

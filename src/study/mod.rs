@@ -14,6 +14,7 @@
 //! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
 //! * [`pareto`]: the reward–energy front of a report's settings (the actor workload's Γ);
 //! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level;
+//! * [`grid_report`]: `psoc sweep report`'s whole job: reports per facet, decisions, studies, scores;
 //! * [`docblocks`]: the generated blocks of the results documents, made by the reports of the
 //!   committed grids (`psoc sweep doc --check-doc`).
 //!
@@ -25,6 +26,7 @@
 pub mod design_power;
 pub mod design_report;
 pub mod docblocks;
+pub mod grid_report;
 pub mod output;
 pub mod pareto;
 pub mod pilot;

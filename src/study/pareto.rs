@@ -109,10 +109,10 @@ pub fn dominated_by(points: &[(f64, f64)], tol: f64) -> Vec<Vec<usize>> {
 /// Check the study's own arguments (before any report is written).
 pub fn check_args(forwards: u64, tol: f64) -> Result<()> {
     if !(1..=10_000_000).contains(&forwards) {
-        return Err(Error::out_of_range("--forwards", forwards, "[1, 10000000]"));
+        return Err(Error::out_of_range("forwards", forwards, "[1, 10000000]"));
     }
     if !(0.0..=0.5).contains(&tol) {
-        return Err(Error::out_of_range("--front-tolerance", tol, "[0, 0.5]"));
+        return Err(Error::out_of_range("front_tolerance", tol, "[0, 0.5]"));
     }
     Ok(())
 }
@@ -130,7 +130,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
             let w = ActorWorkload {
                 layers: rec.actor_layers()?,
                 dropout_at: rec.dropout_positions.clone(),
-                keep: rec.cfg.keep,
+                keep: rec.cfg.keep.get(),
                 forwards,
                 seed,
             };
@@ -144,10 +144,10 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
         points.push(Point {
             label: row.label.clone(),
             architecture: rec.model.name.clone(),
-            masks: rec.cfg.masks.clone(),
-            keep: rec.cfg.keep,
+            masks: rec.cfg.masks.to_string(),
+            keep: rec.cfg.keep.get(),
             keep_p,
-            dropout_at: rec.cfg.dropout_at.clone(),
+            dropout_at: rec.cfg.dropout_at.to_string(),
             final_return: row.final_value,
             acting_energy_per_epoch_j: row.acting_energy_per_epoch_j,
             mask_energy_per_epoch_j: row.mask_energy_per_epoch_j(),
@@ -162,7 +162,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
         });
     }
     if points.is_empty() {
-        return Err(Error::bad_input("--study pareto: no setting has a finished run"));
+        return Err(Error::in_field("study", "pareto: no setting has a finished run"));
     }
     let acting: Vec<(f64, f64)> = points
         .iter()

@@ -9,13 +9,29 @@ use crate::report::files::write_atomic;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Which policies a pack keeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Policies {
     /// Every policy.json in the run folders.
     All,
     /// The store's rule (`scripts/run-store.py`): per setting the finished run with the smallest
     /// seed.
     First,
+}
+
+impl std::str::FromStr for Policies {
+    type Err = Error;
+
+    /// `all` or `first`.
+    fn from_str(s: &str) -> Result<Policies> {
+        match s {
+            "all" => Ok(Policies::All),
+            "first" => Ok(Policies::First),
+            _ => Err(Error::in_field(
+                "policies",
+                format!("value {s:?}; valid: all, first"),
+            )),
+        }
+    }
 }
 
 /// What [`pack`] did.
