@@ -3,14 +3,14 @@
 
 use clap::{Args as ClapArgs, Subcommand};
 use psoc::error::{Error, Result};
-use psoc::sweep::exec::{self, RunOptions};
 use psoc::study::grid_report::GridReport;
-use psoc::sweep::metric::Metric;
-use psoc::study::pilot::Protocol;
-use psoc::sweep::plan::{self, Planned};
-use psoc::study::report;
-use psoc::sweep::slurm::{self, SlurmOptions};
 use psoc::study::output::Study as _;
+use psoc::study::pilot::Protocol;
+use psoc::study::report;
+use psoc::sweep::exec::{self, RunOptions};
+use psoc::sweep::metric::Metric;
+use psoc::sweep::plan::{self, Planned};
+use psoc::sweep::slurm::{self, SlurmOptions};
 use std::path::{Path, PathBuf};
 
 /// Grids of training runs; see docs/sweeps.md.

@@ -3,11 +3,11 @@
 //! tolerance), a design grid's report by family, and rliable's `scores.json` — the files
 //! written and the Markdown said, in the order a reader wants them.
 
+use super::output::Study as _;
+use super::report;
+use crate::error::{Error, Result};
 use crate::sweep::metric::Metric;
 use crate::sweep::plan;
-use super::report;
-use super::output::Study as _;
-use crate::error::{Error, Result};
 use std::path::PathBuf;
 
 /// What `psoc sweep report` was asked.

@@ -243,10 +243,7 @@ pub fn plan_settings(plan: &Plan, control: &[(String, String)]) -> Result<(Vec<S
         if !plan.axes.contains(k) || k == "seed" {
             return Err(Error::in_field(
                 "control",
-                format!(
-                    "`{k}` is not an axis of this sweep; valid: {}",
-                    named_axes(plan)
-                ),
+                format!("`{k}` is not an axis of this sweep; valid: {}", named_axes(plan)),
             ));
         }
     }
