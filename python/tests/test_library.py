@@ -64,7 +64,7 @@ def test_epp_eq4_and_eq5():
     assert r["gamma_eq5"] == pytest.approx(want, rel=1e-12)
     g = psoc.gamma_eq5(psoc.HwModel.load(SA1100), f)
     assert g["gamma_eq5"] == pytest.approx(want, rel=1e-12) and g["terms"] == t
-    with pytest.raises(ValueError, match="--bits"):
+    with pytest.raises(ValueError, match=r"field `bits`: value 0 .*\[1, 2\^24\]"):
         psoc.epp_synthetic(SA1100, bits=0)
     with pytest.raises(ValueError, match="flux"):
         psoc.gamma_eq5(SA1100, -1.0)

@@ -1,4 +1,4 @@
-//! The reward–energy front of a sweep (`psoc sweep report --study pareto`, issue 14 study 1).
+//! The reward–energy front of a sweep (`psoc sweep report --study pareto`).
 //!
 //! Each setting of the report becomes a point: its final return with the 95% interval, the
 //! acting path's energy per epoch and the mask bits' part of it (from the runs' progress.csv),
