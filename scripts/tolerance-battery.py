@@ -7,7 +7,8 @@ Makes one psoc-hw/1 file per level of the co-design tolerance study (AR(1) corre
 bandwidth, common-mode fraction, per-lane threshold offsets; the same physical levels as
 docs/experiments/hw/tolerance/) from BASE, each differing from BASE only in those fields, into
 DIR/hw/. Then runs `psoc masks analyze` on 5 streams (seeds 1-5) of 2^20 bits at keep P,
-alpha = 0.01, for BASE and every level, keeps every stream's report in DIR/battery.json, and
+alpha = 0.01, for BASE and every level, keeps every stream's verdict and
+per-test adjusted p-values in DIR/battery.json, and
 writes DIR/battery.md: per level the verdict (FAIL when a majority of the 5 streams fail, as
 the study's report decides), the tests failing in a majority, the resolved AR(1) rho of the
 correlation levels and stream 1's lane keep rates. Files are written whole (temporary name, then
@@ -74,6 +75,14 @@ def battery(psoc: str, hw: Path, keep: float, seed: int) -> dict:
     return json.loads(r.stdout)
 
 
+def brief(seed: int, r: dict) -> dict:
+    """What battery.json keeps of a stream's report: its verdict, keep rate and each test's
+    adjusted p-value and verdict (the full report is `psoc masks analyze --json`'s)."""
+    return {"seed": seed, "verdict": r["verdict"], "keep_rate": r["keep_rate"],
+            "tests": [{"name": t["name"], "p_adjusted": t["p_adjusted"], "verdict": t["verdict"]}
+                      for t in r["tests"]]}
+
+
 def rho(psoc: str, hw: Path) -> str:
     r = subprocess.run([psoc, "hw", "show", str(hw)], capture_output=True, text=True, check=True)
     for line in r.stdout.splitlines():
@@ -112,7 +121,8 @@ def main() -> None:
     every = []
     for kind, label, path, _fields, suffix in rows:
         reports = [battery(a.psoc, path, a.keep, s) for s in SEEDS]
-        every.append({"non_ideality": kind, "level": label, "hw_file": str(path), "streams": reports})
+        every.append({"non_ideality": kind, "level": label, "hw_file": str(path),
+                      "streams": [brief(s, r) for s, r in zip(SEEDS, reports)]})
         failed = sum(r["verdict"] == "fail" for r in reports)
         counts: dict = {}
         for r in reports:

@@ -1,4 +1,4 @@
-//! Non-ideality tolerance (`psoc sweep report --study tolerance`, issue 14 studies 2 and 4).
+//! Non-ideality tolerance (`psoc sweep report --study tolerance`, studies 2 and 4).
 //!
 //! Each setting of the report is placed by the non-ideality its architecture's switches have
 //! (AR(1) correlation ρ, common-mode fraction, lane offset σ; `none` when all are zero, `ideal`
