@@ -25,7 +25,7 @@ use crate::report::{csv_line, csv_num};
 use crate::stats::{self, mean_sd};
 use crate::sweep::metric::{Metric, evaluations};
 use crate::sweep::plan::Plan;
-use crate::train::{column as col, progress};
+use crate::train::column as col;
 use serde::Serialize;
 use std::path::Path;
 
@@ -168,19 +168,10 @@ struct Curve {
 }
 
 fn read_curve(dir: &Path, column: &str) -> Result<Curve> {
-    let p = dir.join("progress.csv");
-    let (h, rows) = progress::parse(crate::sweep::store::read(&p)?.as_slice(), &p)?;
-    let get = |name: &str| -> Option<Vec<f64>> {
-        let i = h.iter().position(|c| c == name)?;
-        Some(rows.iter().map(|r| r[i]).collect())
-    };
-    let value = get(column).ok_or_else(|| {
-        Error::bad_input(format!(
-            "{}: no column `{column}`; valid: {}",
-            p.display(),
-            h.join(", ")
-        ))
-    })?;
+    let t = crate::sweep::state::RunTable::read(dir)?;
+    let get = |name: &str| t.column(name);
+    let value = t.require(column)?;
+    let h = &t.header;
     let prefix = column.strip_suffix(col::AVERAGE_RETURN).unwrap_or("");
     // TRPO's AverageReturn is its sampled paths' (the header has TRPO's NumTrajs).
     let sampled = column == col::AVERAGE_RETURN && h.iter().any(|c| c == col::NUM_TRAJS);

@@ -19,7 +19,7 @@ use crate::stats::{self, Interval, Welch};
 use crate::sweep::grid::{json_eq, value_text};
 use crate::sweep::plan::{Plan, setting_label};
 use crate::sweep::state::{State, state};
-use crate::train::{column, progress};
+use crate::train::column;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -104,20 +104,10 @@ struct RunData {
 }
 
 fn read_run(dir: &Path, column: &str) -> Result<RunData> {
-    let p = dir.join("progress.csv");
-    let (h, rows) = progress::parse(crate::sweep::store::read(&p)?.as_slice(), &p)?;
-    let get = |name: &str| -> Option<Vec<f64>> {
-        let i = h.iter().position(|c| c == name)?;
-        Some(rows.iter().map(|r| r[i]).collect())
-    };
-    let col = get(column).ok_or_else(|| {
-        Error::bad_input(format!(
-            "{}: no column `{column}`; valid: {}",
-            p.display(),
-            h.join(", ")
-        ))
-    })?;
-    let nan = || vec![f64::NAN; rows.len()];
+    let t = crate::sweep::state::RunTable::read(dir)?;
+    let get = |name: &str| t.column(name);
+    let col = t.require(column)?;
+    let nan = || vec![f64::NAN; t.rows.len()];
     Ok(RunData {
         col,
         steps: get(column::ENV_STEPS).unwrap_or_else(nan),

@@ -25,7 +25,6 @@ use crate::error::{Error, Result};
 use crate::report::write_json;
 use crate::stats::sequential::{Family, Kind, Spending};
 use crate::stats::{self, mean_sd};
-use crate::train::progress;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -272,16 +271,7 @@ fn scores(plan: &Plan, ranks: &[Option<usize>], n: usize, d: &Decision) -> Resul
 /// The column `column` of the progress.csv in `dir`, one value per epoch; a missing column is an
 /// error naming the file and the columns there are.
 pub fn run_column(dir: &Path, column: &str) -> Result<Vec<f64>> {
-    let p = dir.join("progress.csv");
-    let (h, rows) = progress::parse(super::store::read(&p)?.as_slice(), &p)?;
-    let i = h.iter().position(|c| c == column).ok_or_else(|| {
-        Error::bad_input(format!(
-            "{}: no column `{column}`; valid: {}",
-            p.display(),
-            h.join(", ")
-        ))
-    })?;
-    Ok(rows.iter().map(|r| r[i]).collect())
+    super::state::RunTable::read(dir)?.require(column)
 }
 
 /// A finished run's score under `metric` from its progress.csv column (a finished run's rows

@@ -34,6 +34,42 @@ impl State {
     }
 }
 
+/// A run folder's progress.csv, read through the store (folder or pack): its header and its
+/// rows of numbers, one per epoch.
+#[derive(Debug, Clone)]
+pub struct RunTable {
+    /// The file, as errors name it.
+    pub path: std::path::PathBuf,
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl RunTable {
+    /// The progress.csv of the run folder `dir`.
+    pub fn read(dir: &Path) -> crate::error::Result<RunTable> {
+        let path = dir.join("progress.csv");
+        let (header, rows) = crate::train::progress::parse(super::store::read(&path)?.as_slice(), &path)?;
+        Ok(RunTable { path, header, rows })
+    }
+
+    /// The column `name`, one value per epoch; `None` when the file has no such column.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.header.iter().position(|c| c == name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+
+    /// The column `name`; a missing one is an error naming the file and the columns there are.
+    pub fn require(&self, name: &str) -> crate::error::Result<Vec<f64>> {
+        self.column(name).ok_or_else(|| {
+            crate::error::Error::bad_input(format!(
+                "{}: no column `{name}`; valid: {}",
+                self.path.display(),
+                self.header.join(", ")
+            ))
+        })
+    }
+}
+
 /// Epochs in a run folder's progress.csv (0 when it has none).
 pub fn epochs_done(dir: &Path) -> usize {
     super::store::read_to_string(&dir.join("progress.csv"))
