@@ -27,7 +27,7 @@ pub enum EnvCmd {
 pub struct RolloutArgs {
     /// Environment name: Hopper-v5 or HalfCheetah-v5 (Gymnasium defaults).
     #[arg(long)]
-    pub env: String,
+    pub env: psoc::env::EnvId,
     /// JSON file `{"qpos": [...], "qvel": [...]}` with the starting state (lengths nq, nv).
     #[arg(long)]
     pub state: PathBuf,
@@ -41,7 +41,7 @@ pub struct RolloutArgs {
 }
 
 fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
-    let doc = env::replay::rollout_files(&a.env, &a.state, &a.actions)?;
+    let doc = env::replay::rollout_files(&a.env.to_string(), &a.state, &a.actions)?;
     let mut text =
         serde_json::to_string(&doc).map_err(|e| Error::internal(format!("serialising the rollout: {e}")))?;
     text.push('\n');
