@@ -24,13 +24,8 @@ pub struct Args {
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
     pub resume: Option<PathBuf>,
     /// Output folder (created). [required unless --resume]
-    #[arg(long, value_name = "DIR", required_unless_present_any = ["resume", "compare"])]
+    #[arg(long, value_name = "DIR", required_unless_present = "resume")]
     pub out: Option<PathBuf>,
-    /// The old spelling of `psoc train compare LABEL=DIR …` (kept for scripts).
-    #[arg(long, value_name = "LABEL=DIR", hide = true)]
-    pub compare: Vec<String>,
-    #[command(flatten)]
-    pub compare_opts: CompareOpts,
     /// Settings file (JSON, any subset of config.json's `settings`; a config.json works).
     #[arg(long, value_name = "FILE.json")]
     pub config: Option<PathBuf>,
@@ -171,9 +166,6 @@ pub fn run(a: &Args) -> Result<()> {
     if let Some(TrainCmd::Compare(c)) = &a.cmd {
         return compare(&c.settings, &c.opts);
     }
-    if !a.compare.is_empty() {
-        return compare(&a.compare, &a.compare_opts);
-    }
     let jobs = a.jobs.get();
     let outputs = train::Outputs {
         tensorboard: a.tensorboard,
@@ -273,14 +265,14 @@ fn compare(settings: &[String], a: &CompareOpts) -> Result<()> {
     for c in settings {
         let (label, dir) = c
             .split_once('=')
-            .ok_or_else(|| Error::bad_input(format!("--compare `{c}`: expected LABEL=DIR")))?;
+            .ok_or_else(|| Error::bad_input(format!("setting `{c}`: expected LABEL=DIR[,DIR…]")))?;
         let mut runs: Vec<PathBuf> = Vec::new();
         for d in dir.split(',') {
             let dir = PathBuf::from(d);
             let found = train::folders::run_folders(&dir)?;
             if found.is_empty() {
                 return Err(Error::bad_input(format!(
-                    "--compare {label}: {} holds no progress.csv",
+                    "{label}: {} holds no progress.csv",
                     dir.display()
                 )));
             }

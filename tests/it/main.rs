@@ -29,6 +29,7 @@ mod sweep;
 mod sweep_design;
 mod sweep_looks;
 mod sweep_pack;
+mod train_compare;
 mod train_hopper;
 mod train_learn;
 mod train_resume;
