@@ -35,7 +35,7 @@ test: setup
 	$(CARGO) test --release
 
 bench: setup
-	$(CARGO) bench
+	$(CARGO) bench --features bench
 
 # The Python package (python/, docs/python.md): built from this checkout by pip through
 # maturin (incremental in python/target/), then what its tests need — pip skips whatever is

@@ -11,7 +11,7 @@
 //! - Before the criterion benches, a paired measurement prints the overhead directly: raw and
 //!   env segments alternate, and the ratio of their fastest (least disturbed) rounds is shown.
 //!
-//! Run: `cargo bench --bench env -- --warm-up-time 1 --measurement-time 3`
+//! Run: `cargo bench --features bench --bench env -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};

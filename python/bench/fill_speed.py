@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Time a (1024 × 256) mask fill through the Python package, per call and per bit, for the
-figures docs/PERFORMANCE.md sets beside the Rust bench (`cargo bench --bench masks`).
+figures docs/PERFORMANCE.md sets beside the Rust bench (`cargo bench --features bench --bench masks`).
 
     python3 python/bench/fill_speed.py              # every case, best of 7 rounds
     python3 python/bench/fill_speed.py --rounds 15 --json out.json

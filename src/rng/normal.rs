@@ -15,7 +15,7 @@
 //!
 //! Kept rather than `rand_distr::StandardNormal` (also a ziggurat): batched over the eight
 //! lock-step streams it draws 610 M samples/s against rand_distr's 366 M/s, one at a time on
-//! xoshiro256++ (`cargo bench --bench lanes -- normal`, 2026-12-16, docs/PERFORMANCE.md).
+//! xoshiro256++ (`cargo bench --features bench --bench lanes -- normal`, 2026-12-16, docs/PERFORMANCE.md).
 
 use crate::rng::bernoulli::UniformWords;
 use rand::{Rng, SeedableRng};

@@ -356,9 +356,10 @@ fn payload(path: &Path) -> Result<Vec<u8>> {
     d.window_log_max(WINDOW_LOG)
         .map_err(|e| Error::io_read(path, e))?;
     let mut out = Vec::new();
-    d.take(MAX_PAYLOAD + 1).read_to_end(&mut out).map_err(|e| {
+    // The `thin` zstd build has no error strings, so zstd's own word would say nothing.
+    d.take(MAX_PAYLOAD + 1).read_to_end(&mut out).map_err(|_| {
         Error::bad_input(format!(
-            "{}: not a zstd-compressed {PACK_FORMAT} pack: {e}",
+            "{}: not a zstd-compressed {PACK_FORMAT} pack, or a damaged one (its zstd frame does not decode)",
             path.display()
         ))
     })?;
