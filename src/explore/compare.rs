@@ -40,7 +40,7 @@
 use super::signature::{MAX_LAG, MOVE_EPS, moments, rms};
 use crate::error::{Error, Result};
 use crate::stats::multiplicity::holm_where;
-use crate::stats::permutation::{Flips, detectable_z, lag_sums, p_value, pairs_per_lag, spread};
+use crate::stats::permutation::{detectable_z, lag_sums, p_value, pairs_per_lag, spread, tally};
 use serde::Serialize;
 
 /// Power at which the smallest detectable lag-1 difference is reported.
@@ -134,40 +134,34 @@ pub fn compare(
             t_acf[d][k] = ax[k] - ay[k];
         }
     }
-    let mut c_var = vec![0usize; dims];
-    let mut c_acf = vec![vec![0usize; MAX_LAG]; dims];
-    let mut s1 = vec![vec![0.0f64; MAX_LAG]; dims];
-    let mut s2 = vec![vec![0.0f64; MAX_LAG]; dims];
-    let mut swap = Flips::new(n, seed);
+    // The swap test's statistics per dimension: ln var ratio, then the lag differences.
+    let observed: Vec<Vec<f64>> = (0..dims)
+        .map(|d| {
+            std::iter::once(t_var[d])
+                .chain(t_acf[d].iter().copied())
+                .collect()
+        })
+        .collect();
     let (mut xs, mut ys) = (vec![0.0; n], vec![0.0; n]);
-    for _ in 0..permutations {
-        swap.draw();
-        for d in (0..dims).filter(|&d| live[d]) {
-            for t in 0..n {
-                let sw = swap.get(t);
-                let (a, b) = if sw {
-                    (y[d][t], x[d][t])
-                } else {
-                    (x[d][t], y[d][t])
-                };
-                xs[t] = a;
-                ys[t] = b;
-            }
-            let (_, vx) = moments(&xs, episodes, &pairs, &mut scratch, &mut ax);
-            let (_, vy) = moments(&ys, episodes, &pairs, &mut scratch, &mut ay);
-            if (vx / vy).ln().abs() >= t_var[d].abs() {
-                c_var[d] += 1;
-            }
-            for k in 0..MAX_LAG {
-                let diff = ax[k] - ay[k];
-                if diff.abs() >= t_acf[d][k].abs() {
-                    c_acf[d][k] += 1;
-                }
-                s1[d][k] += diff;
-                s2[d][k] += diff * diff;
-            }
+    let tallies = tally(n, seed, permutations, &live, &observed, false, |swap, d, out| {
+        for t in 0..n {
+            let (a, b) = if swap.get(t) {
+                (y[d][t], x[d][t])
+            } else {
+                (x[d][t], y[d][t])
+            };
+            xs[t] = a;
+            ys[t] = b;
         }
-    }
+        let (_, vx) = moments(&xs, episodes, &pairs, &mut scratch, &mut ax);
+        let (_, vy) = moments(&ys, episodes, &pairs, &mut scratch, &mut ay);
+        out[0] = (vx / vy).ln();
+        for k in 0..MAX_LAG {
+            out[1 + k] = ax[k] - ay[k];
+        }
+    });
+    let c_var: Vec<usize> = tallies.exceed.iter().map(|e| e[0]).collect();
+    let c_acf: Vec<&[usize]> = tallies.exceed.iter().map(|e| &e[1..]).collect();
     // A statistic that cannot be computed (a dimension the masks never move) is not testable:
     // p = 1, never a rejection.
     let pv = |c: usize, t: f64, l: bool| {
@@ -182,6 +176,7 @@ pub fn compare(
     let live_k: Vec<bool> = live.iter().flat_map(|&l| [l; MAX_LAG]).collect();
     let acf_p: Vec<f64> = c_acf
         .iter()
+        .copied()
         .flatten()
         .zip(t_acf.iter().flatten())
         .zip(&live_k)
@@ -195,7 +190,7 @@ pub fn compare(
     let mut mde: f64 = if n_live > 0 { 0.0 } else { f64::NAN };
     for d in 0..dims {
         let sd: Vec<f64> = (0..MAX_LAG)
-            .map(|k| spread(s1[d][k], s2[d][k], permutations))
+            .map(|k| spread(tallies.sum[d][1 + k], tallies.sum_sq[d][1 + k], permutations))
             .collect();
         if live[d] {
             mde = mde.max(z * sd[0]);
@@ -296,7 +291,6 @@ pub fn temporal(
     let live: Vec<bool> = (0..dims)
         .map(|d| rms(&x[d]) >= MOVE_EPS || rms(&twin[d]) >= MOVE_EPS)
         .collect();
-    let mut sign = Flips::new(n, seed);
     let mut es: Vec<Vec<f64>> = Vec::with_capacity(dims);
     let mut c0 = vec![0.0; dims];
     let mut obs = vec![[0.0f64; MAX_LAG]; dims];
@@ -317,39 +311,27 @@ pub fn temporal(
             f64::NAN
         }
     };
-    let mut count = vec![[0usize; MAX_LAG]; dims];
-    let mut s1 = vec![[0.0f64; MAX_LAG]; dims];
-    let mut s2 = vec![[0.0f64; MAX_LAG]; dims];
-    let mut flipped = vec![0.0; n];
-    let mut g = [0.0f64; MAX_LAG];
-    for _ in 0..permutations {
-        sign.draw();
-        for d in (0..dims).filter(|&d| live[d]) {
-            for (t, (f, &v)) in flipped.iter_mut().zip(&es[d]).enumerate() {
-                *f = if sign.get(t) { -v } else { v };
-            }
-            lag_sums(&flipped, episodes, &mut g);
-            for k in 0..MAX_LAG {
-                let r = acf_of(g[k], k, c0[d]);
-                if r.abs() >= acf_of(obs[d][k], k, c0[d]).abs() {
-                    count[d][k] += 1;
-                }
-                if r.is_finite() {
-                    s1[d][k] += r;
-                    s2[d][k] += r * r;
-                }
-            }
-        }
-    }
-    let acf: Vec<Vec<f64>> = (0..dims)
+    let observed: Vec<Vec<f64>> = (0..dims)
         .map(|d| (0..MAX_LAG).map(|k| acf_of(obs[d][k], k, c0[d])).collect())
         .collect();
+    let mut flipped = vec![0.0; n];
+    let mut g = [0.0f64; MAX_LAG];
+    let tallies = tally(n, seed, permutations, &live, &observed, true, |sign, d, out| {
+        for (t, (f, &v)) in flipped.iter_mut().zip(&es[d]).enumerate() {
+            *f = if sign.get(t) { -v } else { v };
+        }
+        lag_sums(&flipped, episodes, &mut g);
+        for k in 0..MAX_LAG {
+            out[k] = acf_of(g[k], k, c0[d]);
+        }
+    });
+    let acf = observed;
     let p: Vec<Vec<f64>> = (0..dims)
         .map(|d| {
             (0..MAX_LAG)
                 .map(|k| {
                     if acf[d][k].is_finite() && live[d] {
-                        p_value(count[d][k], permutations)
+                        p_value(tallies.exceed[d][k], permutations)
                     } else {
                         1.0
                     }
@@ -368,7 +350,7 @@ pub fn temporal(
     let null_sd: Vec<Vec<f64>> = (0..dims)
         .map(|d| {
             (0..MAX_LAG)
-                .map(|k| spread(s1[d][k], s2[d][k], permutations))
+                .map(|k| spread(tallies.sum[d][k], tallies.sum_sq[d][k], permutations))
                 .collect()
         })
         .collect();

@@ -1,6 +1,7 @@
 //! The pieces of exact permutation tests on a sequence of steps cut into episodes: one random
 //! bit per step for each resample (a swap of a pair, or a sign flip), the within-episode lag
-//! products of an autocorrelation, and what is tallied over the resamples: the two-sided
+//! products of an autocorrelation, the loop over the resamples that tallies each statistic
+//! ([`tally`]), and what is made of the tallies: the two-sided
 //! p-value (1 + #{|T*| ≥ |T|}) / (B + 1), the spread of T*, and the smallest effect a family of
 //! such tests detects at its first Holm step (normal approximation).
 
@@ -54,6 +55,58 @@ pub fn lag_sums(e: &[f64], episodes: &[(usize, usize)], out: &mut [f64]) {
     }
 }
 
+/// What a resampling test counts over its resamples, per unit (an action dimension) and
+/// statistic: the resamples whose |T*| matched or beat the observed |T|, and the sum and sum
+/// of squares of T* (for its [`spread`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tallies {
+    pub exceed: Vec<Vec<usize>>,
+    pub sum: Vec<Vec<f64>>,
+    pub sum_sq: Vec<Vec<f64>>,
+}
+
+/// Draw `resamples` resamples of one bit per step over `steps` steps, seeded `seed`, and tally
+/// each tested unit's statistics against `observed` (one row per unit, `tested[u]` false to
+/// skip unit u): `stat(bits, u, out)` writes unit u's resampled statistics, as many as
+/// `observed[u]`, into `out`. With `finite_sums_only`, a statistic that is not finite still
+/// counts against T but is left out of the sums.
+pub fn tally(
+    steps: usize,
+    seed: u64,
+    resamples: usize,
+    tested: &[bool],
+    observed: &[Vec<f64>],
+    finite_sums_only: bool,
+    mut stat: impl FnMut(&Flips, usize, &mut [f64]),
+) -> Tallies {
+    let zeros = |v: f64| -> Vec<Vec<f64>> { observed.iter().map(|o| vec![v; o.len()]).collect() };
+    let mut t = Tallies {
+        exceed: observed.iter().map(|o| vec![0; o.len()]).collect(),
+        sum: zeros(0.0),
+        sum_sq: zeros(0.0),
+    };
+    let mut bits = Flips::new(steps, seed);
+    let mut out = Vec::new();
+    for _ in 0..resamples {
+        bits.draw();
+        for u in (0..observed.len()).filter(|&u| tested[u]) {
+            out.clear();
+            out.resize(observed[u].len(), 0.0);
+            stat(&bits, u, &mut out);
+            for (i, &r) in out.iter().enumerate() {
+                if r.abs() >= observed[u][i].abs() {
+                    t.exceed[u][i] += 1;
+                }
+                if r.is_finite() || !finite_sums_only {
+                    t.sum[u][i] += r;
+                    t.sum_sq[u][i] += r * r;
+                }
+            }
+        }
+    }
+    t
+}
+
 /// The pairs (t, t+k) inside one episode, for k = 1 ..= `max_lag`.
 pub fn pairs_per_lag(episodes: &[(usize, usize)], max_lag: usize) -> Vec<usize> {
     (1..=max_lag)
@@ -104,5 +157,30 @@ mod tests {
         let ones = (0..100).filter(|&t| f.get(t)).count();
         assert!(ones > 30 && ones < 70, "{ones}");
         assert!((detectable_z(0.05, 1, 0.5).unwrap() - 1.959963984540054).abs() < 1e-9);
+    }
+
+    #[test]
+    fn tally_counts_what_reaches_the_observed_and_skips_untested_units() {
+        // Statistic: the number of set bits among 4 steps, centred (T* in {-2, …, 2}).
+        let centred = |b: &Flips| (0..4).filter(|&t| b.get(t)).count() as f64 - 2.0;
+        let obs = vec![vec![2.0, f64::NAN], vec![0.0]];
+        let t = tally(4, 3, 200, &[true, false], &obs, true, |b, _, out| {
+            out[0] = centred(b);
+            out[1] = f64::NAN;
+        });
+        let mut f = Flips::new(4, 3);
+        let (mut extreme, mut s1) = (0, 0.0);
+        for _ in 0..200 {
+            f.draw();
+            let c = centred(&f);
+            extreme += usize::from(c.abs() >= 2.0);
+            s1 += c;
+        }
+        assert_eq!(t.exceed, vec![vec![extreme, 0], vec![0]]);
+        assert_eq!((t.sum[0][0], t.sum[0][1], t.sum[1][0]), (s1, 0.0, 0.0));
+        let kept = tally(4, 3, 200, &[true, false], &obs, false, |_, _, out| {
+            out.fill(f64::NAN)
+        });
+        assert!(kept.sum[0][0].is_nan() && kept.exceed[0] == [0, 0]);
     }
 }
