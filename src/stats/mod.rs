@@ -9,7 +9,11 @@
 //!   stratified-bootstrap intervals;
 //! * [`power`]: the noncentral t, power and seeds per arm (superiority, equivalence);
 //! * [`multiplicity`]: Holm's step-down (the crate's one copy), Dunnett's critical value;
-//! * [`sequential`]: group-sequential seeds: α-spending boundaries, Holm across a family of them;
+//! * [`spending`]: Lan–DeMets α-spending functions;
+//! * [`boundaries`]: each look's nominal level under a spending function, by recursive
+//!   numerical integration, and the probability of crossing given bounds;
+//! * [`sequential`]: group-sequential seeds: Holm across a family of such boundaries (its Monte
+//!   Carlo tests in `sequential_mc`);
 //! * [`meta`]: the dose-response line and the random-effects pool over a non-ideality's levels;
 //! * [`permutation`]: the random swaps and sign flips of exact permutation tests, and their tallies;
 //! * [`quadrature`]: Simpson's rule and the normal density the integrals share.
@@ -18,6 +22,7 @@
 //! 1e-11); this room uses them, and every room above `physics` and `rng`'s seeds may use this
 //! one: `quality`, `train`'s exploration signature, `sweep` and the studies.
 
+pub mod boundaries;
 pub mod compare;
 pub mod meta;
 pub mod multiplicity;
@@ -27,6 +32,9 @@ pub mod power;
 pub mod quadrature;
 pub mod rliable;
 pub mod sequential;
+#[cfg(test)]
+mod sequential_mc;
+pub mod spending;
 pub mod tails;
 
 pub(crate) use compare::t_quantile;

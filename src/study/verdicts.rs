@@ -18,7 +18,8 @@
 use super::report::{ALPHA, Setting, fixed, pval};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
-use crate::stats::sequential::{Family, Kind, Spending};
+use crate::stats::sequential::{Family, Kind};
+use crate::stats::spending::Spending;
 use crate::stats::{self, mean_sd};
 use crate::sweep::grid::Decision;
 use crate::sweep::looks::{self, Looks, Verdict};

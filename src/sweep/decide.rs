@@ -19,7 +19,8 @@ use crate::error::{Error, Result};
 use crate::report::write_json;
 use crate::stats::mean_sd;
 use crate::stats::overlap::{self, Difference};
-use crate::stats::sequential::{ComparisonFamily, Kind, Spending};
+use crate::stats::sequential::{ComparisonFamily, Kind};
+use crate::stats::spending::Spending;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 

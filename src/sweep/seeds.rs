@@ -26,7 +26,7 @@ pub struct Seeds {
     pub spending: Option<String>,
 }
 
-/// The α-spending functions a grid may name (Lan–DeMets; `sequential::Spending`).
+/// The α-spending functions a grid may name (Lan–DeMets; `stats::spending::Spending`).
 pub const SPENDING: [&str; 2] = ["obrien-fleming", "pocock"];
 
 /// Most seeds a decision may plan per setting.
