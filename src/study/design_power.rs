@@ -446,16 +446,10 @@ impl super::output::Study for DesignPower {
     fn stem(&self) -> &'static str {
         "power"
     }
-    fn heading(&self) -> &'static str {
-        ""
-    }
     fn markdown(&self) -> String {
         DesignPower::markdown(self)
     }
     fn csv(&self) -> String {
         DesignPower::csv(self)
-    }
-    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
-        Ok(Vec::new())
     }
 }

@@ -510,7 +510,4 @@ impl super::output::Study for DesignReport {
     fn csv(&self) -> String {
         DesignReport::csv(self)
     }
-    fn figures(&self, _title: &str) -> Result<Vec<(String, String)>> {
-        Ok(Vec::new())
-    }
 }

@@ -11,15 +11,20 @@ use std::path::Path;
 pub trait Study: Serialize + Sized {
     /// The stem of its files: `STEM.md`, `STEM.csv`, `STEM.json`.
     fn stem(&self) -> &'static str;
-    /// What follows the grid's title in the Markdown heading (`: decisions`; empty for the
-    /// report itself).
-    fn heading(&self) -> &'static str;
+    /// What follows the grid's title in the Markdown heading (`: decisions`); by default
+    /// nothing, as for the report itself.
+    fn heading(&self) -> &'static str {
+        ""
+    }
     /// The study as Markdown, without its heading.
     fn markdown(&self) -> String;
     /// The study's table as CSV, with a header row.
     fn csv(&self) -> String;
-    /// Its figures as (file name, SVG text), titled `title`.
-    fn figures(&self, title: &str) -> Result<Vec<(String, String)>>;
+    /// Its figures as (file name, SVG text), titled `title`; by default none.
+    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
+        let _ = title;
+        Ok(Vec::new())
+    }
 
     /// Write `STEM.md` (headed `# TITLE…`), `STEM.csv`, `STEM.json` and the figures into
     /// `dir`, each atomically; returns the file names in that order.

@@ -526,17 +526,11 @@ impl super::output::Study for Pilot {
     fn stem(&self) -> &'static str {
         "pilot"
     }
-    fn heading(&self) -> &'static str {
-        ""
-    }
     fn markdown(&self) -> String {
         Pilot::markdown(self)
     }
     fn csv(&self) -> String {
         Pilot::csv(self)
-    }
-    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
-        Ok(Vec::new())
     }
 }
 

@@ -232,16 +232,10 @@ impl super::output::Study for Power {
     fn stem(&self) -> &'static str {
         "power"
     }
-    fn heading(&self) -> &'static str {
-        ""
-    }
     fn markdown(&self) -> String {
         Power::markdown(self)
     }
     fn csv(&self) -> String {
         Power::csv(self)
-    }
-    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
-        Ok(Vec::new())
     }
 }

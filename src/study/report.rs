@@ -515,10 +515,6 @@ impl super::output::Study for Report {
         "report"
     }
 
-    fn heading(&self) -> &'static str {
-        ""
-    }
-
     fn markdown(&self) -> String {
         Report::markdown(self)
     }

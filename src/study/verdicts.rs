@@ -482,9 +482,4 @@ impl super::output::Study for Decided {
     fn csv(&self) -> String {
         Decided::csv(self)
     }
-
-    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
-        let _ = title;
-        Ok(Vec::new())
-    }
 }
