@@ -11,6 +11,7 @@
 //! with the host resolved (`float` for ideal masks when none is named) and no-dropout written
 //! one way (dropout at `none` and keep 1 are one setting: no mask is drawn in either).
 
+use super::design_report::Compared;
 use super::report::fixed;
 use crate::error::{Error, Result};
 use crate::physics::phi;
@@ -51,10 +52,8 @@ fn match_key(cfg: &crate::train::TrainConfig) -> Result<String> {
 /// One comparison planned.
 #[derive(Debug, Clone, Serialize)]
 pub struct Row {
-    pub family: String,
-    pub arm: String,
-    pub reference: String,
-    pub test: Test,
+    #[serde(flatten)]
+    pub compared: Compared,
     /// Pilot seeds of the arm, of the reference, and shared.
     pub pilot_n_arm: usize,
     pub pilot_n_reference: usize,
@@ -249,10 +248,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
             let power_at_n_max =
                 phi(f.spec.delta / sd_p * n_max.sqrt() - t_quantile(1.0 - lv / 2.0, n_max - 1.0));
             rows.push(Row {
-                family: f.spec.name.clone(),
-                arm: lay.labels[c.arm].clone(),
-                reference: lay.labels[c.reference].clone(),
-                test: c.test,
+                compared: Compared::of(&f.spec.name, &lay, c),
                 pilot_n_arm: va.len(),
                 pilot_n_reference: vb.len(),
                 pilot_n_paired: pairs.len(),
@@ -343,13 +339,10 @@ impl DesignPower {
         for r in &self.rows {
             s += &format!(
                 "| {} | {} | {} | {} | {}, {}, {} | {} | {}, {} | {:.2} | {} ({}) | {} ({}) | {} | {:.2} |\n",
-                r.family,
-                r.arm,
-                r.reference,
-                match r.test {
-                    Test::Difference => "difference",
-                    Test::Margin => "margin −δ",
-                },
+                r.compared.family,
+                r.compared.arm,
+                r.compared.reference,
+                r.compared.test_words(),
                 r.pilot_n_arm,
                 r.pilot_n_reference,
                 r.pilot_n_paired,
@@ -392,34 +385,33 @@ impl DesignPower {
 
     /// One row per comparison.
     pub fn csv(&self) -> String {
-        let mut s = csv_line(&[
-            "family",
-            "arm",
-            "reference",
-            "test",
-            "pilot_n_arm",
-            "pilot_n_reference",
-            "pilot_n_paired",
-            "pilot_diff",
-            "sd_arm",
-            "sd_reference",
-            "rho",
-            "factor_arm",
-            "factor_reference",
-            "sd_eff_paired",
-            "sd_eff_unpaired",
-            "n_first_step",
-            "n_last_step",
-            "n_first_step_unpaired",
-            "power_at_n_max",
-        ]);
+        let mut s = csv_line(
+            &[
+                &Compared::CSV_COLUMNS[..],
+                &[
+                    "pilot_n_arm",
+                    "pilot_n_reference",
+                    "pilot_n_paired",
+                    "pilot_diff",
+                    "sd_arm",
+                    "sd_reference",
+                    "rho",
+                    "factor_arm",
+                    "factor_reference",
+                    "sd_eff_paired",
+                    "sd_eff_unpaired",
+                    "n_first_step",
+                    "n_last_step",
+                    "n_first_step_unpaired",
+                    "power_at_n_max",
+                ],
+            ]
+            .concat(),
+        );
         let n = |x: Option<usize>| x.map_or(String::new(), |v| v.to_string());
         for r in &self.rows {
-            s += &csv_line(&[
-                r.family.clone(),
-                r.arm.clone(),
-                r.reference.clone(),
-                format!("{:?}", r.test).to_lowercase(),
+            let mut cells = r.compared.csv_cells();
+            cells.extend([
                 r.pilot_n_arm.to_string(),
                 r.pilot_n_reference.to_string(),
                 r.pilot_n_paired.to_string(),
@@ -436,6 +428,7 @@ impl DesignPower {
                 n(r.n_first_step_unpaired),
                 csv_num(Some(r.power_at_n_max)),
             ]);
+            s += &csv_line(&cells);
         }
         s
     }

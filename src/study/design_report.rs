@@ -17,17 +17,58 @@ use crate::stats::meta::{self, DoseFit, Pooled};
 use crate::stats::overlap::Difference;
 use crate::stats::power::power_two_sided;
 use crate::sweep::decide::{self, Layout, Record, Verdict};
-use crate::sweep::design::{Design, Test};
+use crate::sweep::design::{Comparison, Design, Test};
 use crate::sweep::plan::Plan;
 use serde::Serialize;
 
-/// One comparison's row.
+/// Which comparison of a design a row is about: its family, the labels of its two settings
+/// and its test. The design report's rows and the pilot's plan (`design_power`) both start so.
 #[derive(Debug, Clone, Serialize)]
-pub struct Row {
+pub struct Compared {
     pub family: String,
     pub arm: String,
     pub reference: String,
     pub test: Test,
+}
+
+impl Compared {
+    /// The CSV columns it fills, in order.
+    pub const CSV_COLUMNS: [&'static str; 4] = ["family", "arm", "reference", "test"];
+
+    /// Comparison `c` of family `family`, its settings named by `lay`'s labels.
+    pub fn of(family: &str, lay: &Layout, c: &Comparison) -> Compared {
+        Compared {
+            family: family.to_string(),
+            arm: lay.labels[c.arm].clone(),
+            reference: lay.labels[c.reference].clone(),
+            test: c.test,
+        }
+    }
+
+    /// Its CSV cells, in [`Compared::CSV_COLUMNS`] order.
+    pub fn csv_cells(&self) -> Vec<String> {
+        vec![
+            self.family.clone(),
+            self.arm.clone(),
+            self.reference.clone(),
+            format!("{:?}", self.test).to_lowercase(),
+        ]
+    }
+
+    /// The test as a Markdown table names it.
+    pub fn test_words(&self) -> &'static str {
+        match self.test {
+            Test::Difference => "difference",
+            Test::Margin => "margin −δ",
+        }
+    }
+}
+
+/// One comparison's row.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    #[serde(flatten)]
+    pub compared: Compared,
     pub ordering: bool,
     /// `decided`, `inconclusive`, or `interim` (open: no verdict yet).
     pub status: String,
@@ -168,13 +209,17 @@ pub fn report(plan: &Plan) -> Result<DesignReport> {
         let mut rows = Vec::new();
         for (c, s) in f.comparisons.iter().zip(&st[fi]) {
             total += 1;
-            let (arm, reference) = (lay.labels[c.arm].clone(), lay.labels[c.reference].clone());
+            let compared = Compared::of(&f.spec.name, &lay, c);
             // The last record of this comparison: its deciding look, or the last it was in.
             let last = rec.looks.iter().rev().find_map(|l| {
                 l.families
                     .iter()
                     .find(|x| x.family == f.spec.name)
-                    .and_then(|x| x.tested.iter().find(|t| t.arm == arm && t.reference == reference))
+                    .and_then(|x| {
+                        x.tested
+                            .iter()
+                            .find(|t| t.arm == compared.arm && t.reference == compared.reference)
+                    })
                     .map(|t| (l.look, t.clone()))
             });
             let decided_here = s.is_some_and(|(v, _)| v.decided());
@@ -209,10 +254,7 @@ pub fn report(plan: &Plan) -> Result<DesignReport> {
                 any.push((t.difference.diff, t.difference.se));
             }
             rows.push(Row {
-                family: f.spec.name.clone(),
-                arm,
-                reference,
-                test: c.test,
+                compared,
                 ordering: c.ordering,
                 status: status.into(),
                 verdict,
@@ -345,13 +387,10 @@ impl DesignReport {
             for r in &f.rows {
                 s += &format!(
                     "| {} | {}{} | {} | {} | {}, {}, {} | {}, {} | {} {} | {} {} | {} | {} | {} | {} | **{}** |\n",
-                    r.arm,
-                    r.reference,
+                    r.compared.arm,
+                    r.compared.reference,
                     if r.ordering { " (ordering)" } else { "" },
-                    match r.test {
-                        Test::Difference => "difference",
-                        Test::Margin => "margin −δ",
-                    },
+                    r.compared.test_words(),
                     r.look.map_or("–".into(), |k| k.to_string()),
                     r.difference.n_a,
                     r.difference.n_b,
@@ -421,39 +460,38 @@ impl DesignReport {
 
     /// One row per comparison.
     pub fn csv(&self) -> String {
-        let mut s = csv_line(&[
-            "family",
-            "arm",
-            "reference",
-            "test",
-            "ordering",
-            "status",
-            "verdict",
-            "look",
-            "n_arm",
-            "n_reference",
-            "n_paired",
-            "mean_arm",
-            "mean_reference",
-            "diff",
-            "diff_ci95_low",
-            "diff_ci95_high",
-            "se",
-            "df",
-            "unpaired_diff",
-            "unpaired_se",
-            "variance_ratio",
-            "p_first",
-            "p_second",
-            "level",
-        ]);
+        let mut s = csv_line(
+            &[
+                &Compared::CSV_COLUMNS[..],
+                &[
+                    "ordering",
+                    "status",
+                    "verdict",
+                    "look",
+                    "n_arm",
+                    "n_reference",
+                    "n_paired",
+                    "mean_arm",
+                    "mean_reference",
+                    "diff",
+                    "diff_ci95_low",
+                    "diff_ci95_high",
+                    "se",
+                    "df",
+                    "unpaired_diff",
+                    "unpaired_se",
+                    "variance_ratio",
+                    "p_first",
+                    "p_second",
+                    "level",
+                ],
+            ]
+            .concat(),
+        );
         for f in &self.families {
             for r in &f.rows {
-                s += &csv_line(&[
-                    r.family.clone(),
-                    r.arm.clone(),
-                    r.reference.clone(),
-                    format!("{:?}", r.test).to_lowercase(),
+                let mut cells = r.compared.csv_cells();
+                cells.extend([
                     r.ordering.to_string(),
                     r.status.clone(),
                     r.verdict.map_or(String::new(), |v| v.words().to_string()),
@@ -475,6 +513,7 @@ impl DesignReport {
                     r.p.get(1).map_or(String::new(), |p| csv_num(Some(*p))),
                     csv_num(Some(r.level)),
                 ]);
+                s += &csv_line(&cells);
             }
         }
         s
