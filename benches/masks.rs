@@ -98,7 +98,15 @@ fn battery(c: &mut Criterion) {
         let keep = src.keep_p();
         g.bench_function(format!("full_battery_p{p}_L{lanes}"), |b| {
             b.iter(|| {
-                let r = quality::analyze("bench", &words, n as u64, lanes, keep, 0.01).unwrap();
+                let r = quality::analyze(
+                    "bench",
+                    &words,
+                    n as u64,
+                    lanes,
+                    keep,
+                    quality::Level::new(0.01).unwrap(),
+                )
+                .unwrap();
                 black_box(r.tests_failed);
             })
         });

@@ -621,9 +621,10 @@ fn analyze<'py>(
         None => have,
         Some(v) => count("n_bits", v, have)?,
     };
+    let level = psoc::quality::Level::new(alpha).map_err(py_err)?;
     let weak = weak.unwrap_or_else(|| psoc::quality::default_weak(alpha));
     let r = py
-        .detach(|| psoc::quality::analyze_with(source, &words, n, lanes, keep, alpha, weak))
+        .detach(|| psoc::quality::analyze_with(source, &words, n, lanes, keep, level, weak))
         .map_err(py_err)?;
     to_py(py, &r)
 }
@@ -639,9 +640,11 @@ fn analyze_trace<'py>(
     alpha: f64,
     weak: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let level = psoc::quality::Level::new(alpha).map_err(py_err)?;
+    let keep = keep.map(KeepP::new).transpose().map_err(py_err)?;
     let weak = weak.unwrap_or_else(|| psoc::quality::default_weak(alpha));
     let r = py
-        .detach(|| psoc::quality::analyze_trace(&path, keep, alpha, weak))
+        .detach(|| psoc::quality::analyze_trace(&path, keep, level, weak))
         .map_err(py_err)?;
     to_py(py, &r)
 }

@@ -44,7 +44,7 @@ pub fn run(a: &Args) -> Result<()> {
         steps: a.steps,
         seed: a.seed,
         permutations: a.permutations,
-        alpha: a.alpha.get(),
+        alpha: a.alpha,
     };
     let t0 = Instant::now();
     let quiet = a.quiet;

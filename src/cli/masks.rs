@@ -215,7 +215,7 @@ pub fn run(args: &Args) -> Result<()> {
             alpha,
             weak,
             json,
-        } => analyze(file.as_deref(), source, *bits, alpha.get(), *weak, *json),
+        } => analyze(file.as_deref(), source, *bits, *alpha, *weak, *json),
         MasksCmd::Calibrate(args) => calibrate(args),
         MasksCmd::Power {
             source,
@@ -225,7 +225,7 @@ pub fn run(args: &Args) -> Result<()> {
             json,
             seeds,
             power: share,
-        } => power(source, *seeds, *share, *from_bits, *max_bits, alpha.get(), *json),
+        } => power(source, *seeds, *share, *from_bits, *max_bits, *alpha, *json),
     }
 }
 
@@ -234,10 +234,11 @@ pub fn analyze(
     file: Option<&Path>,
     a: &SourceArgs,
     bits: Option<u64>,
-    alpha: f64,
+    alpha: quality::Alpha,
     weak: Option<f64>,
     json: bool,
 ) -> Result<()> {
+    let (level, alpha) = (alpha.into(), alpha.get());
     let weak = weak.unwrap_or_else(|| quality::default_weak(alpha));
     if !(weak >= alpha && weak <= 1.0) {
         return Err(Error::out_of_range(
@@ -247,14 +248,14 @@ pub fn analyze(
         ));
     }
     let report = match file {
-        Some(path) => quality::analyze_trace(path, a.keep.map(KeepP::get), alpha, weak)?,
+        Some(path) => quality::analyze_trace(path, a.keep, level, weak)?,
         None => {
             let mut s = open_source(&a.spec()?)?;
             let n = bits.unwrap_or(DEFAULT_ANALYZE_BITS);
             check_bits(n, s.lanes, quality::MAX_BITS, "analyze")?;
             let words = quality::bits::draw(s.source.as_mut(), n)?;
             let src = format!("{} (seed {})", s.header.arch_name, a.seed);
-            quality::analyze_with(&src, &words, n, s.lanes, s.source.keep_p(), alpha, weak)?
+            quality::analyze_with(&src, &words, n, s.lanes, s.source.keep_p(), level, weak)?
         }
     };
     if json {
@@ -279,14 +280,14 @@ pub fn analyze(
 }
 
 /// The battery on `bits` bits of `a`'s source at seed `seed`.
-fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<quality::Report> {
+fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: quality::Alpha) -> Result<quality::Report> {
     let mut a = a.clone();
     a.seed = seed;
     let mut s = open_source(&a.spec()?)?;
     check_bits(bits, s.lanes, quality::MAX_BITS, "battery")?;
     let words = quality::bits::draw(s.source.as_mut(), bits)?;
     let src = format!("{} (seed {seed})", s.header.arch_name);
-    quality::analyze(&src, &words, bits, s.lanes, s.source.keep_p(), alpha)
+    quality::analyze(&src, &words, bits, s.lanes, s.source.keep_p(), alpha.into())
 }
 
 /// `psoc masks calibrate`.
@@ -301,7 +302,7 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
         out,
         pvalues,
     } = args;
-    let (bits, streams, alpha, jobs, json) = (*bits, *streams, alpha.get(), usize::from(*jobs), *json);
+    let (bits, streams, alpha, jobs, json) = (*bits, *streams, *alpha, usize::from(*jobs), *json);
     let (out, pvalues) = (out.as_deref(), pvalues.as_deref());
     // Fail on a bad source before starting threads.
     let name = open_source(&a.spec()?)?.header.arch_name;
@@ -333,7 +334,7 @@ pub fn power(
     share: f64,
     from: u64,
     max: u64,
-    alpha: f64,
+    alpha: quality::Alpha,
     json: bool,
 ) -> Result<()> {
     let plan = quality::calibration::DetectionPlan {
@@ -342,7 +343,7 @@ pub fn power(
         power: share,
         from_bits: from,
         max_bits: max,
-        alpha,
+        alpha: alpha.get(),
     };
     plan.check()?;
     let s = open_source(&a.spec()?)?;

@@ -110,7 +110,7 @@ pub enum Cmd {
         battery_bits: u64,
         /// The battery's family-wise α (tolerance). Default 0.01.
         #[arg(long, default_value_t = psoc::study::tolerance::DEFAULT_BATTERY_ALPHA)]
-        battery_alpha: f64,
+        battery_alpha: psoc::quality::Alpha,
         /// Streams the battery tests per setting (tolerance), seeds study-seed, study-seed + 1, …
         /// Default 5.
         #[arg(long, default_value_t = psoc::study::tolerance::DEFAULT_BATTERY_STREAMS)]
@@ -175,8 +175,8 @@ pub enum Cmd {
         #[arg(long)]
         column: Option<String>,
         /// Significance level. Default 0.05.
-        #[arg(long, default_value_t = 0.05)]
-        alpha: f64,
+        #[arg(long, default_value_t = psoc::quality::PlanAlpha::constant(0.05))]
+        alpha: psoc::quality::PlanAlpha,
         /// Target power. Default 0.8.
         #[arg(long, default_value_t = 0.8)]
         power: f64,

@@ -12,6 +12,7 @@ use super::signature::{DimSignature, MAX_LAG, OuReference, ou_reference, signatu
 use crate::error::{Error, Result};
 use crate::mask::SourceSpec;
 use crate::nn::position_name;
+use crate::quality::Alpha;
 use crate::train::acting::MaskPlan;
 use crate::train::config::Algo;
 use crate::train::sources::{build_source, plan_for, stream_lanes};
@@ -59,8 +60,8 @@ pub struct Settings {
     pub seed: u64,
     /// Swaps B of each test, [`MIN_PERMUTATIONS`] ..= [`MAX_PERMUTATIONS`].
     pub permutations: usize,
-    /// Family-wise level of each family, (0, 0.5].
-    pub alpha: f64,
+    /// Family-wise level of each family.
+    pub alpha: Alpha,
 }
 
 impl Default for Settings {
@@ -69,7 +70,7 @@ impl Default for Settings {
             steps: DEFAULT_STEPS,
             seed: 1,
             permutations: DEFAULT_PERMUTATIONS,
-            alpha: DEFAULT_ALPHA,
+            alpha: Alpha::constant(DEFAULT_ALPHA),
         }
     }
 }
@@ -90,9 +91,6 @@ impl Settings {
                 self.permutations,
                 &format!("[{MIN_PERMUTATIONS}, {MAX_PERMUTATIONS}]"),
             ));
-        }
-        if !(self.alpha > 0.0 && self.alpha <= 0.5) {
-            return Err(Error::out_of_range("alpha", self.alpha, "(0, 0.5]"));
         }
         Ok(())
     }
@@ -225,7 +223,7 @@ pub fn explore(
             &twin,
             &path.episodes,
             s.permutations,
-            s.alpha,
+            s.alpha.get(),
             twin_seed,
             sub_seed(s.seed, index as u64, stream::FLIPS),
         )?;
@@ -257,7 +255,7 @@ pub fn explore(
             &ref_cols,
             &path.episodes,
             s.permutations,
-            s.alpha,
+            s.alpha.get(),
             sub_seed(s.seed, (i + 1) as u64, stream::SWAPS),
         )?);
         sources.push(r);

@@ -15,6 +15,7 @@
 //! adjusted p-value is below α (so a perfect stream fails with probability ≤ α, however many
 //! tests run), WEAK when the smallest is below the weak threshold, else PASS.
 
+use super::alpha::Level;
 use super::bits::Bits;
 use super::verdict::{TestResult, Verdict};
 use super::{lanes, linear, nist, sequence, spectral};
@@ -154,9 +155,17 @@ pub fn analyze(
     n_bits: u64,
     lanes: u32,
     keep_p: f64,
-    alpha: f64,
+    alpha: Level,
 ) -> Result<Report> {
-    analyze_with(source, words, n_bits, lanes, keep_p, alpha, default_weak(alpha))
+    analyze_with(
+        source,
+        words,
+        n_bits,
+        lanes,
+        keep_p,
+        alpha,
+        default_weak(alpha.get()),
+    )
 }
 
 /// [`analyze`] with an explicit weak threshold `weak` in [α, 1].
@@ -166,12 +175,10 @@ pub fn analyze_with(
     n_bits: u64,
     lanes: u32,
     keep_p: f64,
-    alpha: f64,
+    alpha: Level,
     weak: f64,
 ) -> Result<Report> {
-    if !(alpha > 0.0 && alpha < 1.0) {
-        return Err(Error::out_of_range("alpha", alpha, "(0, 1)"));
-    }
+    let alpha = alpha.get();
     if !(weak >= alpha && weak <= 1.0) {
         return Err(Error::out_of_range(
             "weak",
@@ -381,7 +388,7 @@ pub fn analyze_with(
 /// The battery on the trace at `path` (`psoc masks analyze FILE`): its bits, lanes and keep
 /// probability from its header, or against `keep` instead when given. The trace's size is
 /// checked against [`MAX_BITS`] from its header before its bits are read.
-pub fn analyze_trace(path: &Path, keep: Option<f64>, alpha: f64, weak: f64) -> Result<Report> {
+pub fn analyze_trace(path: &Path, keep: Option<KeepP>, alpha: Level, weak: f64) -> Result<Report> {
     let h = TraceReader::open(path)?.header().clone();
     if h.bit_count > MAX_BITS {
         return Err(Error::bad_input(format!(

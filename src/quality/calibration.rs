@@ -303,7 +303,14 @@ mod tests {
             let mut src = crate::rng::bernoulli::BernoulliWords::new(0.8, 16, seed)?;
             let mut w = vec![0u64; 256];
             src.fill(&mut w);
-            crate::quality::analyze("t", &w, 1 << 14, 1, src.quantized_p(), 0.01)
+            crate::quality::analyze(
+                "t",
+                &w,
+                1 << 14,
+                1,
+                src.quantized_p(),
+                crate::quality::alpha::Alpha::constant(0.01).into(),
+            )
         };
         let one = tabulate("t", 1, &run_streams(1, 12, 1, make).unwrap());
         let three = tabulate("t", 1, &run_streams(1, 12, 3, make).unwrap());

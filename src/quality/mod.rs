@@ -30,7 +30,7 @@ pub mod sequence;
 pub mod spectral;
 pub mod verdict;
 
-pub use alpha::Alpha;
+pub use alpha::{Alpha, Level, PlanAlpha};
 pub use battery::{
     BERNOULLI_TESTS, MAX_BITS, NIST_TESTS, Report, STRUCTURE_TESTS, analyze, analyze_trace, analyze_with,
     default_weak,

@@ -242,7 +242,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
                     }
                 }
             };
-            let a1 = d.alpha / m as f64;
+            let a1 = d.alpha.get() / m as f64;
             let n_max = d.seeds.n_max as f64;
             let lv = last_level(a1, true);
             let power_at_n_max =
@@ -261,7 +261,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
                 sd_eff_paired: sd_p,
                 sd_eff_unpaired: sd_u,
                 n_first_step: n_for(sd_p, a1),
-                n_last_step: n_for(sd_p, d.alpha),
+                n_last_step: n_for(sd_p, d.alpha.get()),
                 n_first_step_unpaired: n_for(sd_u, a1),
                 power_at_n_max,
             });
@@ -273,7 +273,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
         }
         // Holm (one look) against Dunnett's single step on the same pilot p-values.
         let mut fam = ComparisonFamily::new(
-            d.alpha,
+            d.alpha.get(),
             spending,
             f.comparisons.iter().map(|c| kinds(c.test)).collect(),
         )?;
@@ -290,8 +290,8 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
         let correlation = 1.0 / (1.0 + fr);
         // A comparison's nulls exclude each other, so each hypothesis is tested at the family's
         // Dunnett level: two-sided for d = 0 and d = −δ, one-sided for TOST's two halves.
-        let p_two = 2.0 * phi(-dunnett_critical(m, correlation, d.alpha, true));
-        let p_one = phi(-dunnett_critical(m, correlation, d.alpha, false));
+        let p_two = 2.0 * phi(-dunnett_critical(m, correlation, d.alpha.get(), true));
+        let p_one = phi(-dunnett_critical(m, correlation, d.alpha.get(), false));
         let dunnett = pilot_p
             .iter()
             .filter(|p| p[0] <= p_two || p.get(1).is_some_and(|q| *q <= p_one))
@@ -308,7 +308,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
     Ok(DesignPower {
         column: d.column.clone(),
         metric: d.metric.to_string(),
-        alpha: d.alpha,
+        alpha: d.alpha.get(),
         power: d.power,
         rows,
         procedures,

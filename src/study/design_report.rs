@@ -264,7 +264,7 @@ pub fn report(plan: &Plan) -> Result<DesignReport> {
                 ci95: t.difference.interval(0.05),
                 unpaired_ci95: t.unpaired.interval(0.05),
                 variance_ratio: (t.difference.se / t.unpaired.se).powi(2),
-                power_at_delta: power(c.test, &t.difference, f.spec.delta, d.alpha / m as f64),
+                power_at_delta: power(c.test, &t.difference, f.spec.delta, d.alpha.get() / m as f64),
                 difference: t.difference,
                 unpaired: t.unpaired,
                 p: t.p,
@@ -328,7 +328,7 @@ pub fn report(plan: &Plan) -> Result<DesignReport> {
     Ok(DesignReport {
         column: d.column.clone(),
         metric: d.metric.to_string(),
-        alpha: d.alpha,
+        alpha: d.alpha.get(),
         looks_taken: rec.looks.len(),
         looks_max: d.seeds.looks(),
         design: d,

@@ -34,7 +34,7 @@ pub struct GridReport {
     pub front_tolerance: f64,
     /// Bits, α and streams of the battery per setting (tolerance).
     pub battery_bits: u64,
-    pub battery_alpha: f64,
+    pub battery_alpha: crate::quality::Alpha,
     pub battery_streams: usize,
     /// Seed of the studies' own draws and of the bootstrap intervals.
     pub study_seed: u64,
@@ -51,7 +51,7 @@ impl GridReport {
         let o = self;
         // The studies' arguments are checked before any file is written.
         crate::study::pareto::check_args(o.forwards, o.front_tolerance)?;
-        crate::study::tolerance::check_args(o.battery_bits, o.battery_alpha, o.battery_streams)?;
+        crate::study::tolerance::check_args(o.battery_bits, o.battery_streams)?;
         let seeds: Vec<u64> = (0..o.battery_streams as u64)
             .map(|k| o.study_seed.wrapping_add(k))
             .collect();

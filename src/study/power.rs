@@ -9,6 +9,7 @@
 
 use super::report::Setting;
 use crate::error::{Error, Result};
+use crate::quality::PlanAlpha;
 use crate::report::{csv_line, csv_num};
 use crate::stats::{self, mean_sd};
 use crate::sweep::looks::run_score;
@@ -60,7 +61,7 @@ pub fn plan_seeds_of_grid(
     delta: Option<f64>,
     control: &[(String, String)],
     column: Option<&str>,
-    alpha: f64,
+    alpha: PlanAlpha,
     power: f64,
 ) -> Result<Power> {
     let d = p.decision.as_ref();
@@ -97,15 +98,13 @@ pub fn plan_seeds(
     column: &str,
     metric: Metric,
     delta: f64,
-    alpha: f64,
+    alpha: PlanAlpha,
     power: f64,
 ) -> Result<Power> {
     if !(delta.is_finite() && delta > 0.0) {
         return Err(Error::out_of_range("delta", delta, "> 0, finite"));
     }
-    if !(alpha > 0.0 && alpha < 0.5) {
-        return Err(Error::out_of_range("alpha", alpha, "(0, 0.5)"));
-    }
+    let alpha = alpha.get();
     if !(power > 0.0 && power < 1.0) {
         return Err(Error::out_of_range("power", power, "(0, 1)"));
     }

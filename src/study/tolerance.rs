@@ -18,7 +18,7 @@ use super::recorded::Recorded;
 use super::report::{Report, Setting};
 use crate::error::{Error, Result};
 use crate::mask::{Hardware, Ideal, MaskSource, StreamId};
-use crate::quality::{self, Verdict};
+use crate::quality::{self, Alpha, Verdict};
 use crate::report::plot::{BarPanel, BarPoint, BarSeries, Corner, XScale, error_bars_svg};
 use crate::report::{csv_line, csv_num, eng_sig};
 use crate::stats::Interval;
@@ -28,7 +28,7 @@ use serde::Serialize;
 /// `docs/experiments/runs/tolerance-battery/` reports).
 pub const DEFAULT_BATTERY_BITS: u64 = 1 << 20;
 /// The battery's family-wise significance level by default (`psoc masks analyze`'s).
-pub const DEFAULT_BATTERY_ALPHA: f64 = 0.01;
+pub const DEFAULT_BATTERY_ALPHA: Alpha = Alpha::constant(0.01);
 /// Streams the battery tests per setting by default.
 pub const DEFAULT_BATTERY_STREAMS: usize = 5;
 
@@ -214,7 +214,7 @@ fn classify(rec: &Recorded) -> Result<(Kind, f64, String)> {
 }
 
 /// The battery on `bits` bits of the setting's masks, one stream per seed of `seeds`.
-fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<BatteryView> {
+fn battery(rec: &Recorded, bits: u64, alpha: Alpha, seeds: &[u64]) -> Result<BatteryView> {
     if let crate::mask::SourceSpec::Trace { path: p, .. } = rec.cfg.mask_spec() {
         // A trace is one fixed stream, not a source to draw seeded streams from.
         return Err(Error::bad_input(format!(
@@ -248,7 +248,7 @@ fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<Batte
             n_bits,
             lanes,
             src.keep_p(),
-            alpha,
+            alpha.into(),
         )?);
     }
     let first = reports
@@ -293,7 +293,7 @@ fn battery(rec: &Recorded, bits: u64, alpha: f64, seeds: &[u64]) -> Result<Batte
         },
         bits: n_bits,
         lanes,
-        alpha,
+        alpha: alpha.get(),
         seeds: seeds.to_vec(),
         streams_failed,
         test_failures,
@@ -336,9 +336,9 @@ pub fn findings(levels: &[Level]) -> Vec<Finding> {
         .collect()
 }
 
-/// Check the study's own arguments (before any report is written): bits per stream, the
-/// battery's α and the number of streams.
-pub fn check_args(bits: u64, alpha: f64, streams: usize) -> Result<()> {
+/// Check the study's own arguments (before any report is written): bits per stream and the
+/// number of streams (the battery's α is an [`Alpha`], checked where it was made).
+pub fn check_args(bits: u64, streams: usize) -> Result<()> {
     if !(1..=100).contains(&streams) {
         return Err(Error::out_of_range("battery_streams", streams, "[1, 100]"));
     }
@@ -349,9 +349,6 @@ pub fn check_args(bits: u64, alpha: f64, streams: usize) -> Result<()> {
             &format!("[1024, {}]", quality::MAX_BITS),
         ));
     }
-    if !(alpha > 0.0 && alpha <= 0.5) {
-        return Err(Error::out_of_range("battery_alpha", alpha, "(0, 0.5]"));
-    }
     Ok(())
 }
 
@@ -360,10 +357,10 @@ pub fn study(
     report: &Report,
     settings: &[Setting],
     bits: u64,
-    alpha: f64,
+    alpha: Alpha,
     seeds: &[u64],
 ) -> Result<Tolerance> {
-    check_args(bits, alpha, seeds.len())?;
+    check_args(bits, seeds.len())?;
     let mut levels = Vec::new();
     for (row, s) in report.rows.iter().zip(settings) {
         let Some(rec) = Recorded::of(s)? else {

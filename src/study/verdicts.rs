@@ -176,7 +176,7 @@ pub fn decide(
                 let (_, sb, nb) = mean_sd(b);
                 let pooled = ((sa * sa + sb * sb) / 2.0).sqrt();
                 let n = na.min(nb);
-                let level = design.alpha / h.max(1) as f64;
+                let level = design.alpha.get() / h.max(1) as f64;
                 Some(Comparison {
                     diff: w.diff,
                     diff_ci95: w.diff_interval(0.05),
@@ -204,7 +204,7 @@ pub fn decide(
         column: design.column.clone(),
         metric: design.metric.to_string(),
         delta: design.delta,
-        alpha: design.alpha,
+        alpha: design.alpha.get(),
         hypotheses: h,
         procedure: if sequential {
             format!(
@@ -258,7 +258,7 @@ fn one_look(
         .iter()
         .flat_map(|_| [Kind::TwoSided, Kind::OneSided])
         .collect();
-    let mut f = Family::new(d.alpha, Spending::OBrienFleming, kinds)?;
+    let mut f = Family::new(d.alpha.get(), Spending::OBrienFleming, kinds)?;
     let mut p = Vec::new();
     for &i in comparisons {
         p.push(stats::welch(&primary[i], &primary[control]).p);
@@ -454,7 +454,7 @@ pub fn adhoc_design(column: &str, metric: Metric, delta: f64) -> Result<Decision
         metric,
         control: serde_json::Map::new(),
         delta,
-        alpha: ALPHA,
+        alpha: crate::quality::PlanAlpha::constant(ALPHA),
         power: 0.8,
         seeds: crate::sweep::grid::Seeds {
             first: 0,

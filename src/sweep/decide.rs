@@ -413,7 +413,7 @@ fn replay(d: &Design, lay: &Layout, fi: usize, r: &Record) -> Result<ComparisonF
     };
     let f = &lay.resolved.families[fi];
     let mut fam = ComparisonFamily::new(
-        d.alpha,
+        d.alpha.get(),
         spending,
         f.comparisons.iter().map(|c| kinds(c.test)).collect(),
     )?;

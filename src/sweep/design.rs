@@ -23,6 +23,7 @@
 use super::metric::Metric;
 use super::seeds::{Seeds, json_eq};
 use crate::error::{Error, Result};
+use crate::quality::PlanAlpha;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
@@ -105,7 +106,7 @@ pub struct Design {
     pub metric: Metric,
     /// The family-wise level of each family. Default 0.05.
     #[serde(default = "default_alpha")]
-    pub alpha: f64,
+    pub alpha: PlanAlpha,
     /// The power the seeds were planned for. Default 0.8.
     #[serde(default = "default_power")]
     pub power: f64,
@@ -119,8 +120,8 @@ pub struct Design {
 fn default_column() -> String {
     "AverageReturn".into()
 }
-fn default_alpha() -> f64 {
-    0.05
+fn default_alpha() -> PlanAlpha {
+    PlanAlpha::constant(0.05)
 }
 fn default_power() -> f64 {
     0.8
@@ -155,9 +156,6 @@ impl Design {
     /// Check the ranges; errors name the field as `design.<field>` in `origin`.
     pub fn validate(&self, origin: &str) -> Result<()> {
         let ctx = |e: Error| e.context(origin.to_string());
-        if !(self.alpha > 0.0 && self.alpha < 0.5) {
-            return Err(ctx(Error::out_of_range("design.alpha", self.alpha, "(0, 0.5)")));
-        }
         if !(self.power > 0.0 && self.power < 1.0) {
             return Err(ctx(Error::out_of_range("design.power", self.power, "(0, 1)")));
         }

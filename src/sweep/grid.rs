@@ -17,6 +17,7 @@
 use crate::error::{Error, Result};
 use crate::hw::HwModel;
 use crate::mask::SourceSpec;
+use crate::quality::PlanAlpha;
 use crate::train::{TRAIN_ENVS, TrainConfig};
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
@@ -109,7 +110,7 @@ pub struct Decision {
     pub delta: f64,
     /// The family-wise significance level over all the grid's tests. Default 0.05.
     #[serde(default = "default_alpha")]
-    pub alpha: f64,
+    pub alpha: PlanAlpha,
     /// The power the seeds were planned for (reported beside each verdict). Default 0.8.
     #[serde(default = "default_power")]
     pub power: f64,
@@ -120,8 +121,8 @@ pub struct Decision {
 fn default_column() -> String {
     crate::train::column::AVERAGE_RETURN.into()
 }
-fn default_alpha() -> f64 {
-    0.05
+fn default_alpha() -> PlanAlpha {
+    PlanAlpha::constant(0.05)
 }
 fn default_power() -> f64 {
     0.8
@@ -144,9 +145,6 @@ impl Decision {
                 self.delta,
                 "> 0, finite",
             )));
-        }
-        if !(self.alpha > 0.0 && self.alpha < 0.5) {
-            return Err(ctx(Error::out_of_range("decision.alpha", self.alpha, "(0, 0.5)")));
         }
         if !(self.power > 0.0 && self.power < 1.0) {
             return Err(ctx(Error::out_of_range("decision.power", self.power, "(0, 1)")));

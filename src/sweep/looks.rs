@@ -305,7 +305,7 @@ fn family(d: &Decision, comparisons: &[usize], lay: &Layout, l: &Looks) -> Resul
         Some(s) => Spending::parse(s)?,
         None => Spending::OBrienFleming, // one look: spending is immaterial
     };
-    let mut f = Family::new(d.alpha, spending, kinds(comparisons.len()))?;
+    let mut f = Family::new(d.alpha.get(), spending, kinds(comparisons.len()))?;
     for look in &l.looks {
         let (fr, p) = look_inputs(comparisons, lay, look, d);
         f.look(&fr, &p)?;

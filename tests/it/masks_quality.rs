@@ -24,7 +24,15 @@ fn ideal_report(p: f64, seed: u64, stream: u64, bits: usize, lanes: u32, alpha: 
     )
     .unwrap();
     let words = draw(&mut src, bits);
-    quality::analyze("ideal", &words, bits as u64, lanes, src.keep_p(), alpha).unwrap()
+    quality::analyze(
+        "ideal",
+        &words,
+        bits as u64,
+        lanes,
+        src.keep_p(),
+        quality::Level::new(alpha).unwrap(),
+    )
+    .unwrap()
 }
 
 fn failed(r: &Report) -> Vec<&'static str> {
@@ -148,7 +156,15 @@ fn hw_report(m: &HwModel, seed: u64) -> Report {
         hw.ledger().unwrap().energy_j() > 0.0,
         "the ledger records the cost"
     );
-    quality::analyze(&m.name, &words, bits as u64, hw.lanes(), 0.8, 0.01).unwrap()
+    quality::analyze(
+        &m.name,
+        &words,
+        bits as u64,
+        hw.lanes(),
+        0.8,
+        quality::Level::new(0.01).unwrap(),
+    )
+    .unwrap()
 }
 
 fn verdict(r: &Report, name: &str) -> Verdict {
