@@ -7,7 +7,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use psoc::chip::ledger::Ledger;
 use psoc::host::{FixedMlp, HostScratch};
-use psoc::hw::{FormatMode, HwModel};
+use psoc::hw::{FormatMode, HwModel, KeepP};
 use psoc::mask::{Ideal, MaskSource, MaskVec};
 use psoc::nn::{Dropout, Mlp, MlpSpec};
 use std::hint::black_box;
@@ -18,11 +18,11 @@ fn forward(c: &mut Criterion) {
         let mut model = HwModel::default_model();
         model.host.fixed_point.mode = mode;
         let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 1).unwrap();
-        let d = Dropout::new(0.8, &[0]).unwrap();
+        let d = Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap();
         let cal: Vec<f64> = (0..17_000).map(|i| 10.0 * (i as f64 * 0.731).sin()).collect();
         let fixed = FixedMlp::quantize(&net, &model.host, Some(&d), &cal).unwrap();
         let plain = FixedMlp::quantize(&net, &model.host, None, &cal).unwrap();
-        let mut src = Ideal::new(0.8, 1).unwrap();
+        let mut src = Ideal::new(KeepP::new(0.8).unwrap(), 1).unwrap();
         let mut masks = MaskVec::repeat(false, fixed.mask_bits());
         let x: Vec<f64> = (0..17).map(|i| 8.0 * (i as f64 * 0.37).sin()).collect();
         let mut out = [0.0; 6];

@@ -10,7 +10,7 @@
 //! 2^18 bits.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use psoc::hw::HwModel;
+use psoc::hw::{HwModel, KeepP};
 use psoc::mask::source::fill_bytes;
 use psoc::mask::{Hardware, Ideal, MaskSource, MaskVec};
 use psoc::quality;
@@ -24,7 +24,7 @@ fn ideal_source(c: &mut Criterion) {
     g.throughput(Throughput::Elements(BITS as u64));
     let mut mask = MaskVec::repeat(false, BITS);
     for p in [0.8, 0.5] {
-        let mut src = Ideal::new(p, 1).unwrap();
+        let mut src = Ideal::new(KeepP::new(p).unwrap(), 1).unwrap();
         g.bench_function(format!("p{p}_2^-16"), |b| {
             b.iter(|| {
                 src.fill(&mut mask).unwrap();
@@ -38,7 +38,7 @@ fn ideal_source(c: &mut Criterion) {
     let mut g = c.benchmark_group("ideal_batch");
     g.throughput(Throughput::Elements(32 * 32));
     let mut batch = MaskVec::repeat(false, 32 * 32);
-    let mut src = Ideal::new(0.8, 2).unwrap();
+    let mut src = Ideal::new(KeepP::new(0.8).unwrap(), 2).unwrap();
     g.bench_function("32x32_p0.8", |b| {
         b.iter(|| {
             src.fill_batch(&mut batch, 32).unwrap();
@@ -60,7 +60,7 @@ fn binding_shapes(c: &mut Criterion) {
         })
     });
     for p in [0.8, 0.5] {
-        let mut src = Ideal::new(p, 1).unwrap();
+        let mut src = Ideal::new(KeepP::new(p).unwrap(), 1).unwrap();
         g.bench_function(format!("ideal_p{p}_1024x256"), |b| {
             b.iter(|| {
                 fill_bytes(&mut src, &mut bytes).unwrap();
@@ -73,7 +73,7 @@ fn binding_shapes(c: &mut Criterion) {
     let mut g = c.benchmark_group("hardware_fill");
     g.throughput(Throughput::Elements(BITS as u64));
     let mut mask = MaskVec::repeat(false, BITS);
-    let mut src = Hardware::new(&HwModel::default_model(), Some(0.8), 1).unwrap();
+    let mut src = Hardware::new(&HwModel::default_model(), Some(KeepP::new(0.8).unwrap()), 1).unwrap();
     g.bench_function("pcmos-sa1100_p0.8", |b| {
         b.iter(|| {
             src.fill(&mut mask).unwrap();
@@ -91,7 +91,7 @@ fn battery(c: &mut Criterion) {
     g.throughput(Throughput::Elements(n as u64));
     g.sample_size(10);
     for (p, lanes) in [(0.5, 1u32), (0.8, 32)] {
-        let mut src = Ideal::new(p, 3).unwrap();
+        let mut src = Ideal::new(KeepP::new(p).unwrap(), 3).unwrap();
         let mut v = MaskVec::repeat(false, n);
         src.fill(&mut v).unwrap();
         let words = v.into_vec();

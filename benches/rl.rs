@@ -10,6 +10,7 @@
 //!   products, line search) on 5,000 random steps, without and with input dropout.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use psoc::hw::KeepP;
 use psoc::mask::{Ideal, MaskSource, MaskVec};
 use psoc::nn::Dropout;
 use psoc::rl::ddpg::{Ddpg, DdpgParams, UpdateStats};
@@ -71,9 +72,9 @@ fn ddpg(c: &mut Criterion) {
             ..Default::default()
         };
         for dropout in [false, true] {
-            let d = dropout.then(|| Dropout::new(0.8, &[0]).unwrap());
+            let d = dropout.then(|| Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap());
             let mut learner = Ddpg::new(params.clone(), OBS, ACT, d, 1).unwrap();
-            let mut masks = Ideal::new(0.8, 2).unwrap();
+            let mut masks = Ideal::new(KeepP::new(0.8).unwrap(), 2).unwrap();
             let mut b = Batch::default();
             let mut st = UpdateStats::default();
             let label = format!("{name}{}", if dropout { "_dropout_input" } else { "" });
@@ -92,7 +93,7 @@ fn trpo(c: &mut Criterion) {
     let mut g = c.benchmark_group("trpo_update");
     g.sample_size(10);
     for dropout in [false, true] {
-        let d = dropout.then(|| Dropout::new(0.8, &[0]).unwrap());
+        let d = dropout.then(|| Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap());
         let mut t = Trpo::new(TrpoParams::default(), OBS, ACT, d, 3).unwrap();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
         let n = 5000;
@@ -103,7 +104,10 @@ fn trpo(c: &mut Criterion) {
             masks: MaskVec::repeat(false, n * bits),
             advantages: (0..n).map(|_| rng.sample(StandardNormal)).collect(),
         };
-        Ideal::new(0.8, 5).unwrap().fill(&mut s.masks).unwrap();
+        Ideal::new(KeepP::new(0.8).unwrap(), 5)
+            .unwrap()
+            .fill(&mut s.masks)
+            .unwrap();
         let start = t.policy.flat();
         g.bench_function(if dropout { "5000_dropout_input" } else { "5000" }, |bch| {
             bch.iter(|| {

@@ -517,6 +517,7 @@ fn epp_synthetic<'py>(
         host_cycles_per_request: count("host_cycles", host_cycles, MAX_HOST_CYCLES)?,
     };
     let seed = seed_of(seed)?;
+    let keep = keep.map(KeepP::new).transpose().map_err(py_err)?;
     let r = py
         .detach(|| psoc::epp::evaluate(&model, &w, keep, seed))
         .map_err(py_err)?;

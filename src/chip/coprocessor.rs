@@ -47,7 +47,7 @@ use crate::chip::bank::LaneBank;
 use crate::chip::ledger::{Entry, Ledger};
 use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
-use crate::hw::{HwModel, OperatingPointSpec};
+use crate::hw::{HwModel, KeepP, OperatingPointSpec};
 use serde::Serialize;
 
 use super::factory::DEFAULT_KEEP_P;
@@ -58,10 +58,11 @@ const LOOKAHEAD_BITS: usize = 8192;
 
 /// The keep probability a model runs at: `keep_p` if given, else the PCMOS file's own
 /// (target_p, or p at its vdd_v), else [`DEFAULT_KEEP_P`].
-pub fn resolve_keep_p(model: &HwModel, keep_p: Option<f64>) -> Result<f64> {
+pub fn resolve_keep_p(model: &HwModel, keep_p: Option<KeepP>) -> Result<f64> {
     if let Some(p) = keep_p {
-        crate::hw::check_keep_for(&model.mask_generator, "keep", p).map_err(Error::into_unservable)?;
-        return Ok(p);
+        // Any p in (0, 1] is a keep p (`KeepP`); whether this generator makes it is the model's.
+        crate::hw::check_keep_for(&model.mask_generator, "keep", p.get()).map_err(Error::into_unservable)?;
+        return Ok(p.get());
     }
     Ok(match model.mask_generator.pcmos() {
         Some(pc) => match pc.operating_point {

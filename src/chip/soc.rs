@@ -16,7 +16,7 @@ use crate::chip::bank::LaneBank;
 use crate::chip::ledger::{Entry, Ledger};
 use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
-use crate::hw::{Generator, HwModel};
+use crate::hw::{Generator, HwModel, KeepP};
 use crate::rng::bernoulli::{BernoulliWords, DEFAULT_PRECISION_BITS};
 
 /// The software random-bit generator of the host (the baseline β).
@@ -69,8 +69,9 @@ impl Soc {
     /// `model` as it is: the coprocessor of kinds `lfsr` / `pcmos` (banks from
     /// [`crate::chip::factory::build_bank`]), or the software RNG for kind `software`. `keep_p`
     /// overrides the keep probability ([`resolve_keep_p`]); `seed` seeds the bits.
-    pub fn new(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Soc> {
+    pub fn new(model: &HwModel, keep_p: Option<KeepP>, seed: u64) -> Result<Soc> {
         let p = resolve_keep_p(model, keep_p)?;
+        let keep_p = keep_p.map(KeepP::get);
         match &model.mask_generator {
             Generator::Software => Soc::software(model, p, seed),
             Generator::Lfsr(_) => {

@@ -112,7 +112,7 @@ pub struct SyntheticArgs {
     /// Keep probability (overrides the files' PCMOS operating points; LFSR and software
     /// default to 0.8). Range (0.5, 1).
     #[arg(long, value_name = "P")]
-    pub keep: Option<f64>,
+    pub keep: Option<psoc::hw::KeepP>,
     /// Sweep the flux F = B/H over log steps instead of one workload (writes
     /// gamma_vs_flux.csv/.json/.svg).
     #[arg(long = "sweep-flux")]
@@ -135,7 +135,7 @@ pub struct ActorArgs {
     pub common: Common,
     /// Keep probability of the actor's dropout. Default 0.8.
     #[arg(long, value_name = "P", conflicts_with = "from_run")]
-    pub keep: Option<f64>,
+    pub keep: Option<psoc::hw::KeepP>,
     /// Widths input, hidden…, output. Default 11,32,32,3 (Hopper-v5's DDPG actor).
     #[arg(
         long,
@@ -391,7 +391,7 @@ fn run_actor(a: &ActorArgs) -> Result<()> {
     let r = ActorReport::measure(
         archs,
         w,
-        &a.sweep_keep.iter().flatten().map(|k| k.get()).collect::<Vec<_>>(),
+        &a.sweep_keep.iter().flatten().copied().collect::<Vec<_>>(),
     )?;
     for n in &r.notes {
         eprintln!("note: {n}");

@@ -42,8 +42,8 @@ pub enum HostCmd {
         layers: Vec<usize>,
         /// Keep probability p of the dropout masks, (0, 1]; hardware masks need what the
         /// generator can make (PCMOS: (0.5, 1)). Default 0.8.
-        #[arg(long, value_name = "P", default_value_t = 0.8)]
-        keep: f64,
+        #[arg(long, value_name = "P", default_value_t = psoc::hw::KeepP::constant(0.8))]
+        keep: psoc::hw::KeepP,
         /// Dropout positions: `input`, `hidden1`, … comma-separated, or `none`. Default input.
         #[arg(long, value_name = "POSITIONS", default_value = "input")]
         dropout_at: String,

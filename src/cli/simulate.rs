@@ -33,7 +33,7 @@ pub struct Args {
     /// Keep probability (overrides the file's PCMOS operating point; sets the LFSR's
     /// threshold). Range (0.5, 1).
     #[arg(long, value_name = "P")]
-    pub keep: Option<f64>,
+    pub keep: Option<psoc::hw::KeepP>,
 }
 
 pub fn run(a: &Args) -> Result<()> {

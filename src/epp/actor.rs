@@ -11,14 +11,14 @@ use super::gamma::{Eq5Terms, measured_gamma, predicted_gamma};
 use crate::chip::ledger::{Entry, Ledger};
 use crate::error::{Error, Result};
 use crate::host::run::{MaskMode, RunConfig, RunReport, run};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{GenKind, HwModel, KeepP};
 use crate::mask::{Hardware, MaskSource};
 use serde::Serialize;
 
 /// Default layers: Hopper-v5's DDPG actor, 11 → 32 → 32 → 3.
 pub const DEFAULT_LAYERS: [usize; 4] = [11, 32, 32, 3];
 /// Default keep probability.
-pub const DEFAULT_KEEP: f64 = 0.8;
+pub const DEFAULT_KEEP: KeepP = KeepP::constant(0.8);
 /// Default forward passes per architecture.
 pub const DEFAULT_FORWARDS: u64 = 100_000;
 
@@ -30,7 +30,7 @@ pub struct ActorWorkload {
     /// Dropout positions (0 = input, k = hiddenk).
     pub dropout_at: Vec<usize>,
     /// Keep probability asked for.
-    pub keep: f64,
+    pub keep: KeepP,
     pub forwards: u64,
     pub seed: u64,
 }
@@ -134,7 +134,7 @@ pub fn evaluate(model: &HwModel, w: &ActorWorkload) -> Result<ActorEpp> {
         masks,
         seed: w.seed,
     };
-    let uses_masks = !w.dropout_at.is_empty() && w.keep < 1.0;
+    let uses_masks = !w.dropout_at.is_empty() && w.keep < KeepP::ONE;
     // The keep p the architecture really makes (a PCMOS operating point, an LFSR threshold):
     // the baseline makes its software bits at the same p.
     let keep_p = if uses_masks {
@@ -155,7 +155,11 @@ pub fn evaluate(model: &HwModel, w: &ActorWorkload) -> Result<ActorEpp> {
         },
     )?;
     // Without masks no bit is drawn; the baseline's RNG just needs a p it accepts.
-    let base_keep = if uses_masks { keep_p } else { 0.5 };
+    let base_keep = if uses_masks {
+        KeepP::new(keep_p)?
+    } else {
+        KeepP::constant(0.5)
+    };
     let base = run(
         model,
         &RunConfig {
@@ -215,7 +219,7 @@ mod tests {
         ActorWorkload {
             layers: DEFAULT_LAYERS.to_vec(),
             dropout_at,
-            keep: 0.8,
+            keep: KeepP::constant(0.8),
             forwards,
             seed: 3,
         }

@@ -5,6 +5,7 @@
 use super::actor::{self, ActorEpp, ActorWorkload};
 use super::archs::{Architecture, RunRecord, write_record};
 use crate::error::{ErrorKind, Result};
+use crate::hw::KeepP;
 use crate::report::{self, csv_line, csv_num, eng, gain};
 use serde_json::json;
 use std::path::Path;
@@ -91,7 +92,7 @@ fn actor_row(r: &ActorEpp) -> Vec<String> {
 
 impl ActorReport {
     /// Run `workload` on each architecture, then at each p of `sweep_keep` (if any).
-    pub fn measure(archs: Vec<Architecture>, workload: ActorWorkload, sweep_keep: &[f64]) -> Result<Self> {
+    pub fn measure(archs: Vec<Architecture>, workload: ActorWorkload, sweep_keep: &[KeepP]) -> Result<Self> {
         crate::host::run::validate(&crate::host::run::RunConfig {
             layers: workload.layers.clone(),
             keep: workload.keep,
@@ -126,7 +127,7 @@ impl ActorReport {
                 };
                 keep_sweep.push(KeepPoint {
                     architecture: arch.model.name.clone(),
-                    keep_asked: k,
+                    keep_asked: k.get(),
                     result,
                 });
             }

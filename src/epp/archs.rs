@@ -4,7 +4,7 @@
 
 use crate::chip::resolved;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{GenKind, HwModel, KeepP};
 use crate::report;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -59,9 +59,9 @@ pub fn file_stem(name: &str) -> String {
 /// The keep p an architecture's resolved view is computed at (as [`crate::chip::soc::Soc::new`]
 /// runs it): PCMOS keeps the file's own operating point unless one is asked for; the LFSR and
 /// the software generator run at the asked p or the default.
-fn resolved_keep(model: &HwModel, keep: Option<f64>) -> Result<Option<f64>> {
+fn resolved_keep(model: &HwModel, keep: Option<KeepP>) -> Result<Option<f64>> {
     Ok(match model.mask_generator.kind() {
-        GenKind::Pcmos => keep,
+        GenKind::Pcmos => keep.map(KeepP::get),
         _ => Some(crate::chip::coprocessor::resolve_keep_p(model, keep)?),
     })
 }
@@ -71,7 +71,7 @@ fn resolved_keep(model: &HwModel, keep: Option<f64>) -> Result<Option<f64>> {
 pub struct RunRecord<'a> {
     pub command: &'a str,
     pub seed: u64,
-    pub keep_p: Option<f64>,
+    pub keep_p: Option<KeepP>,
     pub settings: serde_json::Value,
 }
 

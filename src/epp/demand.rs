@@ -7,7 +7,7 @@ use super::synthetic::drive_demand;
 use crate::chip::soc::Soc;
 use crate::chip::vcd::VcdRecorder;
 use crate::error::{Error, Result};
-use crate::hw::HwModel;
+use crate::hw::{HwModel, KeepP};
 use crate::report;
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -27,7 +27,7 @@ pub struct Demand {
     pub cycles: u64,
     pub demand: f64,
     pub seed: u64,
-    pub keep: Option<f64>,
+    pub keep: Option<KeepP>,
     pub vcd: Option<PathBuf>,
 }
 

@@ -22,7 +22,7 @@
 use crate::chip::ledger::Ledger;
 use crate::chip::soc::Soc;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{GenKind, HwModel, KeepP};
 use std::collections::BTreeMap;
 
 /// The seed of supply `k`: SplitMix64 of (seed, k), so supplies draw unrelated streams.
@@ -86,7 +86,7 @@ impl Supplies {
             let s = supply_seed(seed, k as u64);
             let (soc, inv) = match kind {
                 GenKind::Software => (Soc::software(model, p, s)?, false),
-                GenKind::Lfsr => (Soc::new(&bank, Some(p), s)?, false),
+                GenKind::Lfsr => (Soc::new(&bank, Some(KeepP::new(p)?), s)?, false),
                 GenKind::Pcmos => {
                     if p == 0.5 {
                         return Err(Error::unservable(format!(
@@ -96,7 +96,7 @@ impl Supplies {
                     }
                     let q = p.max(1.0 - p);
                     // The model is valid, so a refusal here is about q: beyond the supply.
-                    let soc = Soc::new(&bank, Some(q), s)
+                    let soc = Soc::new(&bank, Some(KeepP::new(q)?), s)
                         .map_err(|e| e.context(format!("{what} {p} (a switch at q = {q})")))?;
                     (soc, p < 0.5)
                 }

@@ -8,7 +8,7 @@ use crate::chip::coprocessor::SupplyStats;
 use crate::chip::ledger::Ledger;
 use crate::chip::soc::Soc;
 use crate::error::{Error, Result};
-use crate::hw::{GenKind, HwModel};
+use crate::hw::{GenKind, HwModel, KeepP};
 use serde::Serialize;
 
 /// Default number of requests R.
@@ -117,7 +117,7 @@ impl EppResult {
 
 /// Run `w` on `model`'s baseline and on `model`, with bits from `seed` (same seed for both).
 /// `keep_p` overrides the keep probability (see [`crate::chip::coprocessor::resolve_keep_p`]).
-pub fn evaluate(model: &HwModel, w: &Workload, keep_p: Option<f64>, seed: u64) -> Result<EppResult> {
+pub fn evaluate(model: &HwModel, w: &Workload, keep_p: Option<KeepP>, seed: u64) -> Result<EppResult> {
     w.validate()?;
     let mut arch = Soc::new(model, keep_p, seed)?;
     let p = arch.keep_p();
@@ -198,7 +198,7 @@ pub fn sweep(
     fluxes: &[f64],
     requests: u64,
     bits: u64,
-    keep_p: Option<f64>,
+    keep_p: Option<KeepP>,
     seed: u64,
 ) -> Result<Vec<SweepPoint>> {
     let mut out = Vec::with_capacity(fluxes.len());

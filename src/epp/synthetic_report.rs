@@ -7,6 +7,7 @@ use super::archs::{Architecture, RunRecord, write_record};
 use super::synthetic::{self, EppResult, SweepPoint, Workload};
 use crate::chip::ledger::Entry;
 use crate::error::Result;
+use crate::hw::KeepP;
 use crate::report::{self, csv_line, csv_num, eng, gain};
 use serde_json::json;
 use std::path::Path;
@@ -16,7 +17,7 @@ pub struct SyntheticReport {
     pub archs: Vec<Architecture>,
     pub workload: Workload,
     /// Keep p asked for (`None`: each file's own operating point).
-    pub keep_p: Option<f64>,
+    pub keep_p: Option<KeepP>,
     pub seed: u64,
     /// One result per architecture, in the order of `archs`.
     pub results: Vec<EppResult>,
@@ -27,7 +28,7 @@ impl SyntheticReport {
     pub fn measure(
         archs: Vec<Architecture>,
         workload: Workload,
-        keep_p: Option<f64>,
+        keep_p: Option<KeepP>,
         seed: u64,
     ) -> Result<Self> {
         workload.validate()?;
@@ -293,7 +294,7 @@ pub struct FluxSweepSettings {
 pub struct FluxSweepReport {
     pub archs: Vec<Architecture>,
     pub settings: FluxSweepSettings,
-    pub keep_p: Option<f64>,
+    pub keep_p: Option<KeepP>,
     pub seed: u64,
     /// The fluxes measured, bits per host cycle.
     pub fluxes: Vec<f64>,
@@ -308,7 +309,7 @@ impl FluxSweepReport {
     pub fn measure(
         archs: Vec<Architecture>,
         settings: FluxSweepSettings,
-        keep_p: Option<f64>,
+        keep_p: Option<KeepP>,
         seed: u64,
     ) -> Result<Self> {
         let fluxes = synthetic::flux_grid(settings.flux_min, settings.flux_max, settings.per_decade)?;

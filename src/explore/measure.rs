@@ -189,7 +189,7 @@ pub fn explore(
         ));
     }
     let pol = load_run(dir)?;
-    let keep = pol.cfg.keep.get();
+    let keep = pol.cfg.keep;
     let plans = specs
         .iter()
         .map(|sp| plan_for(&pol.cfg, sp))
@@ -269,7 +269,7 @@ pub fn explore(
             env: pol.cfg.env.to_string(),
             algo: pol.cfg.algo,
             epochs: pol.epochs,
-            keep,
+            keep: keep.get(),
             dropout_at: pol.positions.iter().map(|&k| position_name(k)).collect(),
             mask_bits_per_step: bits,
             action_dim: path.action_dim,

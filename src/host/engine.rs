@@ -191,7 +191,7 @@ impl FixedMlp {
             .map(|k| {
                 let masked = dropout.is_some_and(|d| d.positions().contains(&k));
                 let scale = match (masked, dropout) {
-                    (true, Some(d)) => 1.0 / d.keep,
+                    (true, Some(d)) => 1.0 / d.keep.get(),
                     _ => 1.0,
                 };
                 let (wsrc, bsrc) = net.layer_params(k);
@@ -320,7 +320,7 @@ impl FixedMlp {
             formats: choice,
             layers,
             input: net.input_dim(),
-            keep: dropout.map(|d| d.keep),
+            keep: dropout.map(|d| d.keep.get()),
             mask_bits,
             cost,
             weight_saturations,

@@ -14,7 +14,7 @@
 use super::{FixedMlp, FormatChoice, ForwardCost, HostScratch, Saturations};
 use crate::chip::ledger::Ledger;
 use crate::error::{Error, Result};
-use crate::hw::HwModel;
+use crate::hw::{HwModel, KeepP};
 use crate::mask::{Hardware, Ideal, MaskSource, MaskVec, StreamId};
 use crate::nn::{Dropout, Mlp, MlpSpec, init::unit_f64, position_name};
 use rand::SeedableRng;
@@ -46,8 +46,8 @@ pub enum MaskMode {
 pub struct RunConfig {
     /// Widths input, hidden…, output; at least two entries, each in [1, 4096].
     pub layers: Vec<usize>,
-    /// Keep probability p in (0, 1].
-    pub keep: f64,
+    /// Keep probability p.
+    pub keep: KeepP,
     /// Dropout positions (0 = input, k = hiddenk).
     pub dropout_at: Vec<usize>,
     /// Forward passes to run.
@@ -111,9 +111,6 @@ pub fn validate(cfg: &RunConfig) -> Result<()> {
             w,
             &format!("widths in [1, {MAX_WIDTH}]"),
         ));
-    }
-    if !(cfg.keep > 0.0 && cfg.keep <= 1.0) {
-        return Err(Error::out_of_range("keep", cfg.keep, "(0, 1]"));
     }
     if !(1..=MAX_FORWARDS).contains(&cfg.forwards) {
         return Err(Error::out_of_range(
@@ -194,7 +191,7 @@ pub fn run(model: &HwModel, cfg: &RunConfig) -> Result<RunReport> {
     Ok(RunReport {
         hw: model.name.clone(),
         layers: cfg.layers.clone(),
-        keep: cfg.keep,
+        keep: cfg.keep.get(),
         dropout_at: cfg.dropout_at.iter().map(|&k| position_name(k)).collect(),
         masks: cfg.masks,
         seed: cfg.seed,

@@ -19,6 +19,12 @@ impl KeepP {
     /// No dropout: every unit kept.
     pub const ONE: KeepP = KeepP(1.0);
 
+    /// A keep p known when the code is written (a default); out of range fails the build.
+    pub const fn constant(p: f64) -> KeepP {
+        assert!(p > 0.0 && p <= 1.0, "keep p out of (0, 1]");
+        KeepP(p)
+    }
+
     /// `p` if it lies in (0, 1] (NaN refused), else an error naming `field`.
     pub fn in_field(field: &str, p: f64) -> Result<KeepP> {
         if !(p > 0.0 && p <= 1.0) {

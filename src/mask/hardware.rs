@@ -14,7 +14,7 @@ use crate::chip::coprocessor::SupplyStats;
 use crate::chip::ledger::Ledger;
 use crate::chip::soc::Soc;
 use crate::error::Result;
-use crate::hw::HwModel;
+use crate::hw::{HwModel, KeepP};
 use bitvec::domain::Domain;
 
 /// Mask bits from an architecture's coprocessor (see the module docs).
@@ -28,7 +28,7 @@ pub struct Hardware {
 impl Hardware {
     /// The architecture `model` set for keep probability `keep_p` (`None`: the file's own
     /// operating point), its bits seeded by `seed`.
-    pub fn new(model: &HwModel, keep_p: Option<f64>, seed: u64) -> Result<Hardware> {
+    pub fn new(model: &HwModel, keep_p: Option<KeepP>, seed: u64) -> Result<Hardware> {
         let soc =
             Soc::new(model, keep_p, seed).map_err(|e| e.context(format!("architecture `{}`", model.name)))?;
         let lanes = model.mask_generator.coproc().map_or(1, |c| c.lanes);
@@ -42,8 +42,8 @@ impl Hardware {
 
     /// The software baseline β of `model`: its host making the bits itself at `keep_p`, with
     /// the software RNG's cycles and energy in the ledger (the other side of eq. 4).
-    pub fn software_baseline(model: &HwModel, keep_p: f64, seed: u64) -> Result<Hardware> {
-        let soc = Soc::software(model, keep_p, seed)
+    pub fn software_baseline(model: &HwModel, keep_p: KeepP, seed: u64) -> Result<Hardware> {
+        let soc = Soc::software(model, keep_p.get(), seed)
             .map_err(|e| e.context(format!("baseline of `{}`", model.name)))?;
         Ok(Hardware {
             soc,
@@ -138,7 +138,8 @@ mod tests {
         let model = HwModel::default_model();
         let mut mask = MaskVec::repeat(false, 17);
 
-        let mut hw: Box<dyn MaskSource> = Box::new(Hardware::new(&model, Some(0.8), 1).unwrap());
+        let mut hw: Box<dyn MaskSource> =
+            Box::new(Hardware::new(&model, Some(KeepP::new(0.8).unwrap()), 1).unwrap());
         assert!(hw.host_compute(100_000).unwrap());
         hw.fill(&mut mask).unwrap();
         let l = hw.ledger().unwrap();
@@ -146,11 +147,12 @@ mod tests {
         assert_eq!(l.get(Entry::HostCompute).count, 100_000);
         assert!(l.host_cycles >= 100_000);
 
-        let mut cold: Box<dyn MaskSource> = Box::new(Hardware::new(&model, Some(0.8), 1).unwrap());
+        let mut cold: Box<dyn MaskSource> =
+            Box::new(Hardware::new(&model, Some(KeepP::new(0.8).unwrap()), 1).unwrap());
         cold.fill(&mut mask).unwrap();
         assert!(cold.ledger().unwrap().get(Entry::HostStall).count > 0);
 
-        let mut ideal: Box<dyn MaskSource> = Box::new(Ideal::new(0.8, 1).unwrap());
+        let mut ideal: Box<dyn MaskSource> = Box::new(Ideal::new(KeepP::new(0.8).unwrap(), 1).unwrap());
         assert!(!ideal.host_compute(100_000).unwrap());
         assert!(ideal.ledger().is_none());
     }

@@ -23,6 +23,7 @@
 
 use super::source::{MaskBits, MaskSource};
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
 use crate::rng::bernoulli::{
     BernoulliWords, DEFAULT_PRECISION_BITS, MAX_PRECISION_BITS, Xoshiro256PlusPlusX8,
 };
@@ -64,22 +65,19 @@ pub struct Ideal {
 
 impl Ideal {
     /// Stream (0, 0) of `seed` at keep probability `keep_p` exact to 2⁻¹⁶.
-    pub fn new(keep_p: f64, seed: u64) -> Result<Ideal> {
+    pub fn new(keep_p: KeepP, seed: u64) -> Result<Ideal> {
         Ideal::with_stream(keep_p, DEFAULT_PRECISION_BITS, seed, StreamId::default())
     }
 
-    /// A source at `keep_p` in (0, 1], quantized to `precision_bits` in [1, 32], drawing from
-    /// stream `stream` of `seed`.
-    pub fn with_stream(keep_p: f64, precision_bits: u32, seed: u64, stream: StreamId) -> Result<Ideal> {
+    /// A source at `keep_p`, quantized to `precision_bits` in [1, 32], drawing from stream
+    /// `stream` of `seed`.
+    pub fn with_stream(keep_p: KeepP, precision_bits: u32, seed: u64, stream: StreamId) -> Result<Ideal> {
         if !(1..=MAX_PRECISION_BITS).contains(&precision_bits) {
             return Err(Error::out_of_range(
                 "precision_bits",
                 precision_bits,
                 &format!("[1, {MAX_PRECISION_BITS}]"),
             ));
-        }
-        if !(keep_p.is_finite() && keep_p > 0.0 && keep_p <= 1.0) {
-            return Err(Error::out_of_range("keep", keep_p, "(0, 1]"));
         }
         if stream.index > MAX_STREAM_INDEX {
             return Err(Error::out_of_range(
@@ -95,6 +93,7 @@ impl Ideal {
                 &format!("[0, {MAX_RUN}]"),
             ));
         }
+        let keep_p = keep_p.get();
         let scale = (1u64 << precision_bits) as f64;
         let constant_one = (keep_p * scale).round() >= scale;
         let (words, keep_q) = if constant_one {
@@ -228,7 +227,7 @@ mod tests {
 
     #[test]
     fn stream_zero_is_bernoulli_words() {
-        let mut a = Ideal::new(0.8, 42).unwrap();
+        let mut a = Ideal::new(KeepP::new(0.8).unwrap(), 42).unwrap();
         let mut b = BernoulliWords::new(0.8, 16, 42).unwrap();
         let mut w = vec![0u64; 50];
         b.fill(&mut w);
@@ -239,9 +238,9 @@ mod tests {
 
     #[test]
     fn split_into_masks_does_not_change_bits() {
-        let mut whole = Ideal::new(0.7, 3).unwrap();
+        let mut whole = Ideal::new(KeepP::new(0.7).unwrap(), 3).unwrap();
         let all = bits_of(&mut whole, 20_000);
-        let mut parts = Ideal::new(0.7, 3).unwrap();
+        let mut parts = Ideal::new(KeepP::new(0.7).unwrap(), 3).unwrap();
         let mut got = MaskVec::new();
         // Uneven pieces, including empty, sub-word, unaligned and multi-buffer ones.
         for len in [1usize, 63, 64, 0, 5, 130, 4096, 7, 64 * 70 + 3, 1] {
@@ -251,7 +250,7 @@ mod tests {
         got.extend_from_bitslice(&bits_of(&mut parts, rest));
         assert_eq!(got, all);
         // A destination that starts mid-word takes the same bits too.
-        let mut off = Ideal::new(0.7, 3).unwrap();
+        let mut off = Ideal::new(KeepP::new(0.7).unwrap(), 3).unwrap();
         let mut v = MaskVec::repeat(false, 20_003);
         off.fill(&mut v[3..]).unwrap();
         assert_eq!(&v[3..], &all[..]);
@@ -259,9 +258,9 @@ mod tests {
 
     #[test]
     fn fill_words_interleaves_with_fill() {
-        let mut a = Ideal::new(0.5, 9).unwrap();
+        let mut a = Ideal::new(KeepP::new(0.5).unwrap(), 9).unwrap();
         let all = bits_of(&mut a, 64 * 10 + 5);
-        let mut b = Ideal::new(0.5, 9).unwrap();
+        let mut b = Ideal::new(KeepP::new(0.5).unwrap(), 9).unwrap();
         let first = bits_of(&mut b, 5);
         let mut w = [0u64; 10];
         b.fill_words(&mut w);
@@ -273,7 +272,7 @@ mod tests {
     fn streams_are_distinct_and_reproducible() {
         let id = |run, index| StreamId { run, index };
         let get = |s| {
-            let mut g = Ideal::with_stream(0.8, 16, 11, s).unwrap();
+            let mut g = Ideal::with_stream(KeepP::new(0.8).unwrap(), 16, 11, s).unwrap();
             bits_of(&mut g, 4096)
         };
         let base = get(id(0, 0));
@@ -303,7 +302,8 @@ mod tests {
     fn same_bits_whatever_the_threads() {
         // Per-sample streams filled by 1 thread and by 4 threads give identical masks.
         let fill = |s: u64| {
-            let mut g = Ideal::with_stream(0.8, 16, 5, StreamId { run: 2, index: s }).unwrap();
+            let mut g =
+                Ideal::with_stream(KeepP::new(0.8).unwrap(), 16, 5, StreamId { run: 2, index: s }).unwrap();
             bits_of(&mut g, 1000)
         };
         let serial: Vec<MaskVec> = (0..16).map(fill).collect();
@@ -322,16 +322,14 @@ mod tests {
 
     #[test]
     fn keep_one_and_bad_inputs() {
-        let mut one = Ideal::new(1.0, 0).unwrap();
+        // A keep p outside (0, 1] cannot be made: `KeepP` refuses it.
+        let mut one = Ideal::new(KeepP::ONE, 0).unwrap();
         assert_eq!(one.keep_p(), 1.0);
         assert!(bits_of(&mut one, 1000).all());
-        assert!(Ideal::new(0.0, 0).is_err());
-        assert!(Ideal::new(1.5, 0).is_err());
-        assert!(Ideal::new(f64::NAN, 0).is_err());
-        assert!(Ideal::with_stream(0.5, 33, 0, StreamId::default()).is_err());
+        assert!(Ideal::with_stream(KeepP::new(0.5).unwrap(), 33, 0, StreamId::default()).is_err());
         assert!(
             Ideal::with_stream(
-                0.5,
+                KeepP::new(0.5).unwrap(),
                 16,
                 0,
                 StreamId {
@@ -342,8 +340,8 @@ mod tests {
             .is_err()
         );
         // 2^-20 is below half a quantum at 16 bits but representable at 32 bits.
-        assert!(Ideal::new(2f64.powi(-20), 0).is_err());
-        let g = Ideal::with_stream(2f64.powi(-20), 32, 0, StreamId::default()).unwrap();
+        assert!(Ideal::new(KeepP::new(2f64.powi(-20)).unwrap(), 0).is_err());
+        let g = Ideal::with_stream(KeepP::new(2f64.powi(-20)).unwrap(), 32, 0, StreamId::default()).unwrap();
         assert_eq!(g.keep_p(), 2f64.powi(-20));
     }
 }

@@ -65,7 +65,7 @@ pub fn open_source(a: &OpenSpec) -> Result<OpenedSource> {
         Some(path) => {
             let model = HwModel::load(path)?;
             let text = std::fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;
-            let hw = Hardware::new(&model, a.keep.map(KeepP::get), a.seed).map_err(|e| e.in_file(path))?;
+            let hw = Hardware::new(&model, a.keep, a.seed).map_err(|e| e.in_file(path))?;
             let lanes = hw.lanes();
             if let Some(l) = a.lanes
                 && l != lanes
@@ -115,7 +115,7 @@ pub fn open_source(a: &OpenSpec) -> Result<OpenedSource> {
                     &format!("[1, {}]", crate::hw::MAX_LANES),
                 ));
             }
-            let src = Ideal::with_stream(keep.get(), a.precision_bits, a.seed, StreamId::default())
+            let src = Ideal::with_stream(keep, a.precision_bits, a.seed, StreamId::default())
                 .map_err(|e| e.context("the ideal source"))?;
             let params = serde_json::json!({
                 "source": "ideal",

@@ -11,6 +11,7 @@
 //! position's units in order; a batch is samples row-major (as [`crate::mask::MaskSource::fill_batch`]).
 
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -18,18 +19,15 @@ use std::str::FromStr;
 /// Where dropout acts and with what keep probability.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dropout {
-    /// Keep probability p in (0, 1]; kept units are scaled by 1/p.
-    pub keep: f64,
+    /// Keep probability p; kept units are scaled by 1/p.
+    pub keep: KeepP,
     /// Position indices (0 = `input`, k = `hiddenk`), strictly increasing.
     positions: Vec<usize>,
 }
 
 impl Dropout {
     /// Dropout at `positions` (any order, no duplicates) with keep probability `keep`.
-    pub fn new(keep: f64, positions: &[usize]) -> Result<Dropout> {
-        if !(keep > 0.0 && keep <= 1.0) {
-            return Err(Error::out_of_range("keep", keep, "(0, 1]"));
-        }
+    pub fn new(keep: KeepP, positions: &[usize]) -> Result<Dropout> {
         let mut p = positions.to_vec();
         p.sort_unstable();
         if p.windows(2).any(|w| w[0] == w[1]) {
@@ -206,11 +204,10 @@ mod tests {
     }
 
     #[test]
-    fn keep_and_fit_are_checked() {
-        assert!(Dropout::new(0.0, &[0]).is_err());
-        assert!(Dropout::new(1.5, &[0]).is_err());
-        assert!(Dropout::new(0.8, &[1, 1]).is_err());
-        let d = Dropout::new(0.8, &[2, 0]).unwrap();
+    fn positions_and_fit_are_checked() {
+        let keep = KeepP::new(0.8).unwrap();
+        assert!(Dropout::new(keep, &[1, 1]).is_err());
+        let d = Dropout::new(keep, &[2, 0]).unwrap();
         assert_eq!(d.positions(), &[0, 2]);
         assert_eq!(d.bits_per_sample(&[17, 32, 32]), 49);
         assert!(d.check_fits(2).is_ok());

@@ -515,7 +515,7 @@ impl Mlp {
                 }
             }
         }
-        let inv_keep = self.dropout.as_ref().map(|d| 1.0 / d.keep).unwrap_or(1.0);
+        let inv_keep = self.dropout.as_ref().map(|d| 1.0 / d.keep.get()).unwrap_or(1.0);
         for k in 0..nl {
             let s = &self.shapes[k];
             let w = &self.params[s.w.clone()];
@@ -639,7 +639,7 @@ impl Mlp {
                 self.params.len()
             )));
         }
-        let inv_keep = self.dropout.as_ref().map(|d| 1.0 / d.keep).unwrap_or(1.0);
+        let inv_keep = self.dropout.as_ref().map(|d| 1.0 / d.keep.get()).unwrap_or(1.0);
         let mut g = std::mem::take(&mut tape.g);
         let mut dx = std::mem::take(&mut tape.dx);
         g.clear();
@@ -748,7 +748,7 @@ impl Mlp {
                 batch * self.output_dim()
             )));
         }
-        let inv_keep = self.dropout.as_ref().map(|d| 1.0 / d.keep).unwrap_or(1.0);
+        let inv_keep = self.dropout.as_ref().map(|d| 1.0 / d.keep.get()).unwrap_or(1.0);
         let mut t = std::mem::take(&mut tape.t); // tangent of layer k's input, batch × n_in
         let mut tz = std::mem::take(&mut tape.tz);
         for (k, s) in self.shapes.iter().enumerate() {

@@ -20,6 +20,7 @@ use super::bits::Bits;
 use super::verdict::{TestResult, Verdict};
 use super::{lanes, linear, nist, sequence, spectral};
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
 use crate::mask::trace::{TraceReader, read_trace};
 use crate::stats::holm;
 use crate::stats::tails as stats;
@@ -398,7 +399,7 @@ pub fn analyze_trace(path: &Path, keep: Option<KeepP>, alpha: Level, weak: f64) 
         )));
     }
     let (h, words) = read_trace(path)?;
-    let p = keep.unwrap_or(h.keep_p);
+    let p = keep.map_or(h.keep_p, KeepP::get);
     let src = format!("{} ({}, seed {})", path.display(), h.arch_name, h.seed);
     analyze_with(&src, &words, h.bit_count, h.lanes, p, alpha, weak)
 }

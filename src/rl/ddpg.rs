@@ -423,6 +423,7 @@ pub fn check_all_finite(what: &str, v: &[f64]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hw::KeepP;
     use crate::mask::Ideal;
     use crate::rl::replay::ReplayPool;
     use rand::SeedableRng;
@@ -447,7 +448,7 @@ mod tests {
             let (o, a) = (u(&mut rng), u(&mut rng));
             pool.add(&[o], &[a], 1.0 - (a - 0.5 * o).powi(2), &[o], true);
         }
-        let mut src = Ideal::new(1.0, 1).unwrap();
+        let mut src = Ideal::new(KeepP::new(1.0).unwrap(), 1).unwrap();
         let mut b = Batch::default();
         let mut st = UpdateStats::default();
         let n = d.actor.n_params();

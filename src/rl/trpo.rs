@@ -465,6 +465,7 @@ pub fn gae(rewards: &[f64], values: &[f64], gamma: f64, lambda: f64, adv: &mut V
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hw::KeepP;
     use crate::mask::{Ideal, MaskSource};
     use rand::{RngExt, SeedableRng};
     use rand_distr::StandardNormal;
@@ -476,7 +477,7 @@ mod tests {
         let bits = t.policy.mean.mask_bits_per_sample();
         let n = 2000;
         let mut s = Samples::default();
-        let mut src = Ideal::new(0.8, seed).unwrap();
+        let mut src = Ideal::new(KeepP::new(0.8).unwrap(), seed).unwrap();
         let mut tape = Tape::new();
         for _ in 0..n {
             let o: f64 = rng.sample(StandardNormal);
@@ -507,7 +508,7 @@ mod tests {
     fn accepted_steps_improve_the_surrogate_within_the_kl_bound() {
         for dropout in [false, true] {
             let d = if dropout {
-                Some(Dropout::new(0.8, &[1]).unwrap())
+                Some(Dropout::new(KeepP::new(0.8).unwrap(), &[1]).unwrap())
             } else {
                 None
             };
@@ -550,7 +551,7 @@ mod tests {
     fn fisher_vector_product_matches_finite_difference_of_kl_gradient() {
         // The KL Hessian at θ_old along v equals F v: check vᵀFv against the second
         // difference of the mean KL, (KL(θ+εv) + KL(θ−εv))/ε² (KL(θ) = 0, gradient 0).
-        let d = Some(Dropout::new(0.8, &[0, 1]).unwrap());
+        let d = Some(Dropout::new(KeepP::new(0.8).unwrap(), &[0, 1]).unwrap());
         let mut t = Trpo::new(
             TrpoParams {
                 hidden_sizes: vec![6, 5],

@@ -130,7 +130,7 @@ pub fn study(report: &Report, settings: &[Setting], forwards: u64, seed: u64, to
             let w = ActorWorkload {
                 layers: rec.actor_layers()?,
                 dropout_at: rec.dropout_positions.clone(),
-                keep: rec.cfg.keep.get(),
+                keep: rec.cfg.keep,
                 forwards,
                 seed,
             };

@@ -229,12 +229,12 @@ fn battery(rec: &Recorded, bits: u64, alpha: Alpha, seeds: &[u64]) -> Result<Bat
     let mut n_bits = bits;
     for &seed in seeds {
         let mut src: Box<dyn MaskSource> = if rec.hardware_masks() {
-            let hw = Hardware::new(&rec.model, Some(rec.cfg.keep.get()), seed)?;
+            let hw = Hardware::new(&rec.model, Some(rec.cfg.keep), seed)?;
             lanes = hw.lanes();
             Box::new(hw)
         } else {
             Box::new(Ideal::with_stream(
-                rec.cfg.keep.get(),
+                rec.cfg.keep,
                 crate::rng::bernoulli::DEFAULT_PRECISION_BITS,
                 seed,
                 StreamId::default(),

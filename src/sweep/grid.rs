@@ -323,7 +323,7 @@ impl Preflight {
                 .or_insert_with(|| HwModel::load(&f).map_err(|e| e.message));
             let m = m.as_ref().map_err(|e| Error::bad_input(e.clone()))?;
             if matches!(spec, SourceSpec::Hw(_)) && !positions.is_empty() && cfg.keep.get() < 1.0 {
-                crate::chip::resolve_keep_p(m, Some(cfg.keep.get())).map_err(|e| {
+                crate::chip::resolve_keep_p(m, Some(cfg.keep)).map_err(|e| {
                     e.context(format!(
                         "field `keep` {} with architecture `{}` ({})",
                         cfg.keep,

@@ -268,19 +268,21 @@ impl MaskPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hw::KeepP;
     use crate::mask::Ideal;
     use crate::nn::{Dropout, MlpSpec};
 
     fn net() -> Mlp {
         let mut m = Mlp::new(&MlpSpec::ddpg_actor(32, &[16, 16], 2), 3).unwrap();
-        m.set_dropout(Some(Dropout::new(0.8, &[0]).unwrap())).unwrap();
+        m.set_dropout(Some(Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap()))
+            .unwrap();
         m
     }
 
     fn masks_of(cfg: &TrainConfig, steps_per_episode: usize, episodes: usize) -> Vec<Vec<MaskVec>> {
         let model = HwModel::default_model();
         let n = net();
-        let src: Box<dyn MaskSource> = Box::new(Ideal::new(0.8, 9).unwrap());
+        let src: Box<dyn MaskSource> = Box::new(Ideal::new(KeepP::new(0.8).unwrap(), 9).unwrap());
         let mut a = Acting::new(cfg, &model, &n, Some(src), None, 0).unwrap();
         let obs = vec![0.5; 32];
         let mut out = vec![0.0; 2];
@@ -332,7 +334,7 @@ mod tests {
         }
         for host in [HostKind::Float, HostKind::Fixed] {
             cfg.host = Some(host);
-            let src: Box<dyn MaskSource> = Box::new(Ideal::new(0.8, 4).unwrap());
+            let src: Box<dyn MaskSource> = Box::new(Ideal::new(KeepP::new(0.8).unwrap(), 4).unwrap());
             let mut a = Acting::new(&cfg, &model, &n, Some(src), Some(cal.clone()), 0).unwrap();
             let mut o = Vec::new();
             for obs in &observations {

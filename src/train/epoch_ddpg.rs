@@ -6,6 +6,7 @@
 use super::rows::{ActingStats, DdpgRow, DdpgStats, EvalCounts};
 use super::run::{Learner, Run, derive_seed, stats, stream};
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
 use crate::mask::SourceSpec;
 use crate::mask::{Ideal, MaskSource, StreamId};
 use crate::rl::ddpg::{UpdateStats, check_all_finite, scale_action, weight_sq};
@@ -25,7 +26,7 @@ impl Run {
         let mut acting = self.acting(&actor, e)?;
         let learn_src: Box<dyn MaskSource> = match &self.plan.spec {
             SourceSpec::Trace { .. } => Box::new(Ideal::with_stream(
-                self.cfg.keep.get(),
+                self.cfg.keep,
                 16,
                 seed,
                 StreamId {
@@ -33,7 +34,7 @@ impl Run {
                     index: stream::LEARN_MASKS,
                 },
             )?),
-            _ if self.dropout.is_none() => Box::new(Ideal::new(1.0, 0)?),
+            _ if self.dropout.is_none() => Box::new(Ideal::new(KeepP::ONE, 0)?),
             _ => self.source(e, stream::LEARN_MASKS)?,
         };
         if let Learner::Ddpg { learn_masks, .. } = &mut self.learner {

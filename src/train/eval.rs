@@ -98,8 +98,8 @@ pub fn evaluate_policy(policy: &RunPolicy, settings: &EvalSettings) -> Result<Po
             let mut cfg = policy.cfg.clone();
             cfg.keep = keep;
             let plan = plan_for(&cfg, &policy.cfg.masks)?;
-            source = Some(build_source(&plan, keep.get(), settings.seed)?);
-            net.set_dropout(Some(Dropout::new(keep.get(), &policy.positions)?))?;
+            source = Some(build_source(&plan, keep, settings.seed)?);
+            net.set_dropout(Some(Dropout::new(keep, &policy.positions)?))?;
         }
     }
     let mut env = make_task(&policy.cfg.env)?;

@@ -157,7 +157,7 @@ pub fn load_policy(dir: &Path) -> Result<RunPolicy> {
         (None, true) => return Err(mismatch("dropout", "null".into(), want)),
     }
     if has_dropout {
-        net.set_dropout(Some(Dropout::new(cfg.keep.get(), &positions)?))?;
+        net.set_dropout(Some(Dropout::new(cfg.keep, &positions)?))?;
     }
     Ok(RunPolicy {
         dir: dir.to_path_buf(),

@@ -315,12 +315,12 @@ impl Run {
         let dropout = if positions.is_empty() || cfg.keep.get() >= 1.0 {
             None
         } else {
-            Some(Dropout::new(cfg.keep.get(), &positions)?)
+            Some(Dropout::new(cfg.keep, &positions)?)
         };
         if dropout.is_some()
             && let SourceSpec::Hw(_) = plan.spec
         {
-            crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep.get())).map_err(|e| {
+            crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep)).map_err(|e| {
                 e.context(format!("{} with architecture `{}`", cfg.keep, plan.model.name))
                     .in_field_context("keep")
             })?;
@@ -516,7 +516,7 @@ impl Run {
 
     /// Mask source of stream `which` of epoch `e` (ideal or a coprocessor instance).
     pub(super) fn source(&self, e: u64, which: u64) -> Result<Box<dyn MaskSource>> {
-        let keep = self.cfg.keep.get();
+        let keep = self.cfg.keep;
         let seed = derive_seed(self.cfg.seed, e, which);
         Ok(match &self.plan.spec {
             SourceSpec::Hw(_) => Box::new(Hardware::new(&self.plan.model, Some(keep), seed)?),

@@ -13,6 +13,7 @@ use super::acting::MaskPlan;
 use super::config::TrainConfig;
 use crate::epp::actor::ActorWorkload;
 use crate::error::{Error, Result};
+use crate::hw::KeepP;
 use crate::mask::SourceSpec;
 use crate::mask::{Hardware, Ideal, MaskSource, Replay, StreamId};
 use crate::rng::bernoulli::DEFAULT_PRECISION_BITS;
@@ -26,7 +27,7 @@ pub fn plan_for(cfg: &TrainConfig, spec: &SourceSpec) -> Result<MaskPlan> {
     c.masks = spec.clone();
     let plan = MaskPlan::new(&c).map_err(|e| e.context(spec).in_field_context("masks"))?;
     if let SourceSpec::Hw(_) = plan.spec {
-        crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep.get())).map_err(|e| {
+        crate::chip::coprocessor::resolve_keep_p(&plan.model, Some(cfg.keep)).map_err(|e| {
             e.context(format!(
                 "{spec}: keep {} (the run's config.json) with architecture `{}`",
                 cfg.keep, plan.model.name
@@ -40,7 +41,7 @@ pub fn plan_for(cfg: &TrainConfig, spec: &SourceSpec) -> Result<MaskPlan> {
 /// A fresh source of `plan` at keep probability `keep`, its bits seeded by `seed` (ideal:
 /// stream (0, 0) of `seed`; hardware: the coprocessor's noise seeded with `seed`; a trace
 /// ignores it).
-pub fn build_source(plan: &MaskPlan, keep: f64, seed: u64) -> Result<Box<dyn MaskSource>> {
+pub fn build_source(plan: &MaskPlan, keep: KeepP, seed: u64) -> Result<Box<dyn MaskSource>> {
     Ok(match &plan.spec {
         SourceSpec::Hw(_) => Box::new(Hardware::new(&plan.model, Some(keep), seed)?),
         SourceSpec::Ideal => Box::new(Ideal::with_stream(
@@ -82,7 +83,7 @@ pub fn actor_workload_of_run(dir: &Path, forwards: u64, seed: u64) -> Result<Act
     Ok(ActorWorkload {
         layers,
         dropout_at,
-        keep: cfg.keep.get(),
+        keep: cfg.keep,
         forwards,
         seed,
     })

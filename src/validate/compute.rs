@@ -86,7 +86,7 @@ struct SyntheticArgs {
     bits_per_request: u64,
     host_cycles_per_request: u64,
     #[serde(default)]
-    keep_p: Option<f64>,
+    keep_p: Option<crate::hw::KeepP>,
     #[serde(default = "one")]
     seed: u64,
 }

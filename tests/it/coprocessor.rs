@@ -8,7 +8,7 @@ use psoc::chip::clock::ClockRatio;
 use psoc::chip::ledger::{Entry, Ledger};
 use psoc::chip::prices::CoprocPrices;
 use psoc::chip::soc::Soc;
-use psoc::hw::HwModel;
+use psoc::hw::{HwModel, KeepP};
 use serde_json::{Value, json};
 
 /// The shipped SA-1100 PCMOS model with fields overridden by `patch` (JSON merge, one level
@@ -496,7 +496,7 @@ fn host_side_energy_without_time_joins_the_ledger() {
 fn same_seed_same_bits_and_ledger() {
     let m = model_with(&[]);
     let run = |seed| {
-        let mut soc = Soc::new(&m, Some(0.7), seed).unwrap();
+        let mut soc = Soc::new(&m, Some(KeepP::new(0.7).unwrap()), seed).unwrap();
         let mut out = vec![0u64; 4];
         let mut all = Vec::new();
         for _ in 0..100 {

@@ -4,7 +4,7 @@ use crate::common;
 use crate::common::{ok, psoc_cmd, psoc_in_root};
 use psoc::chip::ledger::Entry;
 use psoc::epp::{self, Workload};
-use psoc::hw::HwModel;
+use psoc::hw::{HwModel, KeepP};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -156,8 +156,8 @@ fn a_switch_delay_that_binds_slows_the_clock_and_stalls_the_host_more() {
         host_cycles_per_request: 1,
     };
     // p = 0.7: Vdd = 0.42 V, below V_t; f_max ≈ 24.8 MHz < 50 MHz.
-    let a = epp::evaluate(&slow, &w, Some(0.7), 1).unwrap();
-    let b = epp::evaluate(&fixed, &w, Some(0.7), 1).unwrap();
+    let a = epp::evaluate(&slow, &w, Some(KeepP::new(0.7).unwrap()), 1).unwrap();
+    let b = epp::evaluate(&fixed, &w, Some(KeepP::new(0.7).unwrap()), 1).unwrap();
     let stall = |r: &epp::EppResult| r.ledger.get(Entry::HostStall).count;
     assert!(
         stall(&a) > stall(&b) + stall(&b) / 2,
@@ -177,8 +177,8 @@ fn a_switch_delay_that_binds_slows_the_clock_and_stalls_the_host_more() {
     };
     assert!(per_eval(&a) > 1.9 * per_eval(&b));
     // p = 0.8: f_max ≈ 780 MHz, the 50 MHz design clock binds, and nothing changes at all.
-    let a = epp::evaluate(&slow, &w, Some(0.8), 1).unwrap();
-    let b = epp::evaluate(&fixed, &w, Some(0.8), 1).unwrap();
+    let a = epp::evaluate(&slow, &w, Some(KeepP::new(0.8).unwrap()), 1).unwrap();
+    let b = epp::evaluate(&fixed, &w, Some(KeepP::new(0.8).unwrap()), 1).unwrap();
     assert_eq!(a.ledger.energy_j(), b.ledger.energy_j());
     assert_eq!(a.ledger.host_cycles, b.ledger.host_cycles);
     assert_eq!(stall(&a), stall(&b));

@@ -5,7 +5,7 @@
 use psoc::chip::ledger::{Entry, Ledger};
 use psoc::host::run::{MaskMode, RunConfig, run};
 use psoc::host::{FixedMlp, HostScratch, QFormat, TanhUnit};
-use psoc::hw::{FormatMode, HwModel, Rounding};
+use psoc::hw::{FormatMode, HwModel, KeepP, Rounding};
 use psoc::mask::{MaskBits, MaskSource, MaskVec};
 use psoc::nn::{Activation, Dropout, Init, LayerSpec, Masks, Mlp, MlpSpec, Tape};
 use rand::{Rng, SeedableRng};
@@ -140,7 +140,7 @@ fn outputs_stay_within_the_derived_error_bound() {
         let dropout = if positions.is_empty() {
             None
         } else {
-            Some(Dropout::new(keep, &positions).unwrap())
+            Some(Dropout::new(KeepP::new(keep).unwrap(), &positions).unwrap())
         };
         net.set_dropout(dropout.clone()).unwrap();
         let model = &formats[case as usize % formats.len()];
@@ -191,7 +191,7 @@ fn outputs_stay_within_the_derived_error_bound() {
 fn the_bound_is_useful_for_the_ddpg_actor() {
     let model = fixed_default();
     let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 6).unwrap();
-    let d = Dropout::new(0.8, &[0]).unwrap();
+    let d = Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap();
     let f = FixedMlp::from_float(&net, &model.host, Some(&d)).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
     let mut src = TestSource(Xoshiro256PlusPlus::seed_from_u64(7), 0.8);
@@ -222,7 +222,7 @@ fn one_over_p_is_folded_into_the_next_layer() {
     let mut net = Mlp::new(&spec, 0).unwrap();
     net.params_mut().copy_from_slice(&[0.25, 0.25, 0.25, 0.25, 0.0]);
     let model = model_with(16, 10, 32, Rounding::NearestEven, true, 64);
-    let d = Dropout::new(0.5, &[0]).unwrap();
+    let d = Dropout::new(KeepP::new(0.5).unwrap(), &[0]).unwrap();
     let fixed = FixedMlp::from_float(&net, &model.host, Some(&d)).unwrap();
     let plain = FixedMlp::from_float(&net, &model.host, None).unwrap();
     let x = [0.5, 0.25, -0.75, 1.0];
@@ -296,7 +296,7 @@ fn saturations_are_counted_never_silent() {
         .unwrap();
     assert!(sat.accumulator >= 1, "{sat:?}");
     // Weight overflow when quantizing (20/0.5 = 40 > 32), counted once.
-    let d = Dropout::new(0.5, &[0]).unwrap();
+    let d = Dropout::new(KeepP::new(0.5).unwrap(), &[0]).unwrap();
     let model = model_with(16, 10, 32, Rounding::NearestEven, true, 64);
     let fixed = FixedMlp::from_float(&net, &model.host, Some(&d)).unwrap();
     assert_eq!(fixed.weight_saturations(), 12);
@@ -400,7 +400,7 @@ fn arithmetic_is_exact_where_it_should_be() {
 fn forward_cost_and_ledger_entries() {
     let model = fixed_default();
     let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 1).unwrap();
-    let d = Dropout::new(0.8, &[0]).unwrap();
+    let d = Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap();
     let f = FixedMlp::from_float(&net, &model.host, Some(&d)).unwrap();
     let c = *f.cost();
     let h = &model.host;
@@ -460,7 +460,7 @@ fn host_run_ideal_vs_hardware_masks() {
     let model = HwModel::default_model();
     let mut cfg = RunConfig {
         layers: vec![17, 32, 32, 6],
-        keep: 0.8,
+        keep: KeepP::new(0.8).unwrap(),
         dropout_at: vec![0],
         forwards: 300,
         masks: MaskMode::Ideal,
@@ -549,7 +549,8 @@ fn auto_formats_cover_the_calibration_set_under_every_mask() {
             .filter(|_| rng.next_u64().is_multiple_of(2))
             .collect();
         let keep = 0.5 + 0.5 * unit(&mut rng);
-        let dropout = (!positions.is_empty()).then(|| Dropout::new(keep, &positions).unwrap());
+        let dropout =
+            (!positions.is_empty()).then(|| Dropout::new(KeepP::new(keep).unwrap(), &positions).unwrap());
         net.set_dropout(dropout.clone()).unwrap();
         let scales: Vec<f64> = (0..spec.input)
             .map(|_| 0.05 * (800.0f64).powf(unit(&mut rng)))
@@ -608,7 +609,7 @@ fn auto_formats_cover_the_calibration_set_under_every_mask() {
 #[test]
 fn auto_formats_fit_the_ranges_q16_10_cannot() {
     let net = Mlp::new(&MlpSpec::ddpg_actor(17, &[32, 32], 6), 3).unwrap();
-    let d = Dropout::new(0.8, &[0]).unwrap();
+    let d = Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
     for (scale, fixed_saturates) in [(40.0, true), (0.5, false)] {
         let cal: Vec<f64> = (0..200 * 17)

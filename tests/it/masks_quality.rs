@@ -2,7 +2,7 @@
 //! (and fail only at the rate α says), and each hardware non-ideality must be caught by the
 //! test meant for it.
 
-use psoc::hw::HwModel;
+use psoc::hw::{HwModel, KeepP};
 use psoc::mask::{Hardware, Ideal, MaskSource, MaskVec, StreamId};
 use psoc::quality::{self, BERNOULLI_TESTS, NIST_TESTS, Report, Verdict};
 
@@ -14,7 +14,7 @@ fn draw(src: &mut dyn MaskSource, bits: usize) -> Vec<u64> {
 
 fn ideal_report(p: f64, seed: u64, stream: u64, bits: usize, lanes: u32, alpha: f64) -> Report {
     let mut src = Ideal::with_stream(
-        p,
+        KeepP::new(p).unwrap(),
         16,
         seed,
         StreamId {
@@ -262,13 +262,15 @@ fn wrong_supply_voltage_is_caught_by_the_binomial_test() {
 fn infeasible_keep_probability_is_a_clear_error() {
     let m = HwModel::load(std::path::Path::new("hw-models/pcmos-sa1100.json")).unwrap();
     for p in [0.5, 0.4, 1.0] {
-        let e = Hardware::new(&m, Some(p), 1)
+        let e = Hardware::new(&m, Some(KeepP::new(p).unwrap()), 1)
             .err()
             .expect("infeasible p must fail");
         assert_eq!(e.exit_code(), 2, "{}", e.message);
         assert!(e.message.contains(&format!("{p}")), "{}", e.message);
     }
     // σ = 0.4 V and vdd_max 2.5 V cap p at Φ(3.125) ≈ 0.99911.
-    let e = Hardware::new(&m, Some(0.9995), 1).err().unwrap();
+    let e = Hardware::new(&m, Some(KeepP::new(0.9995).unwrap()), 1)
+        .err()
+        .unwrap();
     assert!(e.message.contains("vdd_max_v"), "{}", e.message);
 }

@@ -38,7 +38,7 @@ fn record_dump_raw_reread_gives_the_same_bits() {
     assert_eq!((h.bit_count, h.lanes, h.seed), (n, 3, 5));
     assert_eq!(h.keep_p, 52429.0 / 65536.0);
     // The recorded bits are the source's bits.
-    let mut src = Ideal::new(0.8, 5).unwrap();
+    let mut src = Ideal::new(KeepP::new(0.8).unwrap(), 5).unwrap();
     let mut v = MaskVec::repeat(false, n as usize);
     src.fill(&mut v).unwrap();
     assert_eq!(bits_of(&words, n), v.iter().by_vals().collect::<Vec<_>>());
@@ -86,7 +86,10 @@ fn replay_serves_the_trace_and_runs_out_clearly() {
     let (_, words) = read_trace(&t).unwrap();
     let want = bits_of(&words, 1000);
     let mut r = Replay::open(&t, false).unwrap();
-    assert_eq!(r.keep_p(), Ideal::new(0.7, 9).unwrap().keep_p());
+    assert_eq!(
+        r.keep_p(),
+        Ideal::new(KeepP::new(0.7).unwrap(), 9).unwrap().keep_p()
+    );
     let mut got = Vec::new();
     for len in [1usize, 63, 200, 736] {
         let mut v = MaskVec::repeat(false, len);

@@ -3,6 +3,7 @@
 //! mask reuse, Adam against a hand-computed step, gradient clipping.
 
 use psoc::Result;
+use psoc::hw::KeepP;
 use psoc::mask::{MaskBits, MaskSource, MaskVec};
 use psoc::nn::linalg::Backend;
 use psoc::nn::{
@@ -190,7 +191,7 @@ fn gradients_with_masks_at_every_position() {
             20 + i as u64,
         )
         .unwrap();
-        net.set_dropout(Some(Dropout::new(0.7, &[0, 1, 2]).unwrap()))
+        net.set_dropout(Some(Dropout::new(KeepP::new(0.7).unwrap(), &[0, 1, 2]).unwrap()))
             .unwrap();
         let batch = 4;
         let m = random_masks(batch * net.mask_bits_per_sample(), 0.7, 5 + i as u64);
@@ -212,7 +213,8 @@ fn gradients_with_concat_input_like_the_ddpg_critic() {
     }
     // With dropout at the concat layer: only the running activation is masked, never the action.
     let mut net = Mlp::new(&spec(4, &[6, 5, 1], &acts, Some(Concat { layer: 1, dim: 2 })), 40).unwrap();
-    net.set_dropout(Some(Dropout::new(0.6, &[1]).unwrap())).unwrap();
+    net.set_dropout(Some(Dropout::new(KeepP::new(0.6).unwrap(), &[1]).unwrap()))
+        .unwrap();
     assert_eq!(net.mask_bits_per_sample(), 6);
     let m = random_masks(3 * 6, 0.6, 41);
     check_gradients(&net, 3, Some(&m), 42);
@@ -228,7 +230,8 @@ fn extra_gradient_alone_equals_the_full_pass_bit_for_bit() {
     for (layer, dropout) in [(0, false), (1, false), (2, false), (1, true)] {
         let mut net = Mlp::new(&spec(4, &[6, 5, 1], &acts, Some(Concat { layer, dim: 3 })), 50).unwrap();
         if dropout {
-            net.set_dropout(Some(Dropout::new(0.6, &[1]).unwrap())).unwrap();
+            net.set_dropout(Some(Dropout::new(KeepP::new(0.6).unwrap(), &[1]).unwrap()))
+                .unwrap();
         }
         let batch = 7;
         let x = uniform(batch * 4, 1.0, &mut rng);
@@ -263,7 +266,7 @@ fn extra_gradient_alone_equals_the_full_pass_bit_for_bit() {
 fn a_tape_reused_with_and_without_masks_matches_fresh_tapes() {
     let acts = [Activation::Relu, Activation::Relu, Activation::Tanh];
     let mut net = Mlp::new(&spec(5, &[8, 6, 2], &acts, None), 60).unwrap();
-    net.set_dropout(Some(Dropout::new(0.7, &[0, 1, 2]).unwrap()))
+    net.set_dropout(Some(Dropout::new(KeepP::new(0.7).unwrap(), &[0, 1, 2]).unwrap()))
         .unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(61);
     let x = uniform(4 * 5, 1.0, &mut rng);
@@ -310,7 +313,7 @@ fn dropout_off_is_exactly_the_plain_mlp() {
     let plain = Mlp::new(&s, 7).unwrap();
     let mut dropped = plain.clone();
     dropped
-        .set_dropout(Some(Dropout::new(0.5, &[0, 1]).unwrap()))
+        .set_dropout(Some(Dropout::new(KeepP::new(0.5).unwrap(), &[0, 1]).unwrap()))
         .unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
     let x = uniform(5 * 6, 1.0, &mut rng);
@@ -321,14 +324,15 @@ fn dropout_off_is_exactly_the_plain_mlp() {
     assert!(!t2.masked());
     let mut keep1 = plain.clone();
     keep1
-        .set_dropout(Some(Dropout::new(1.0, &[0, 1]).unwrap()))
+        .set_dropout(Some(Dropout::new(KeepP::new(1.0).unwrap(), &[0, 1]).unwrap()))
         .unwrap();
     let ones = MaskVec::repeat(true, 5 * keep1.mask_bits_per_sample());
     keep1.forward(&x, &[], 5, Masks::Given(&ones), &mut t2).unwrap();
     assert_eq!(t1.output(), t2.output());
     // keep 0.5, only the input position, all kept: same as the plain net on 2·x.
     let mut half = plain.clone();
-    half.set_dropout(Some(Dropout::new(0.5, &[0]).unwrap())).unwrap();
+    half.set_dropout(Some(Dropout::new(KeepP::new(0.5).unwrap(), &[0]).unwrap()))
+        .unwrap();
     let ones = MaskVec::repeat(true, 5 * 6);
     half.forward(&x, &[], 5, Masks::Given(&ones), &mut t2).unwrap();
     let x2: Vec<f64> = x.iter().map(|v| 2.0 * v).collect();
@@ -346,7 +350,8 @@ fn drawn_masks_are_reused_by_backward_and_replayable() {
         9,
     )
     .unwrap();
-    net.set_dropout(Some(Dropout::new(0.5, &[0]).unwrap())).unwrap();
+    net.set_dropout(Some(Dropout::new(KeepP::new(0.5).unwrap(), &[0]).unwrap()))
+        .unwrap();
     let mut src = TestSource::new(0.5, 10);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let x = uniform(6 * 8, 1.0, &mut rng);
@@ -383,11 +388,15 @@ fn wrong_lengths_are_errors_not_panics() {
     .unwrap();
     let mut t = Tape::new();
     assert!(net.forward(&[0.0; 5], &[], 2, Masks::Off, &mut t).is_err());
-    net.set_dropout(Some(Dropout::new(0.5, &[0]).unwrap())).unwrap();
+    net.set_dropout(Some(Dropout::new(KeepP::new(0.5).unwrap(), &[0]).unwrap()))
+        .unwrap();
     let m = MaskVec::repeat(true, 5);
     assert!(net.forward(&[0.0; 6], &[], 2, Masks::Given(&m), &mut t).is_err());
     assert!(net.set_params(&[0.0; 3]).is_err());
-    assert!(net.set_dropout(Some(Dropout::new(0.5, &[2]).unwrap())).is_err());
+    assert!(
+        net.set_dropout(Some(Dropout::new(KeepP::new(0.5).unwrap(), &[2]).unwrap()))
+            .is_err()
+    );
     net.forward(&[0.0; 6], &[], 2, Masks::Off, &mut t).unwrap();
     assert!(net.backward(&mut t, &[0.0; 3], None, false).is_err());
 }
@@ -467,7 +476,8 @@ fn clipping_scales_to_the_max_norm_only_when_above() {
 fn inverted_scaling_preserves_the_mean() {
     let mut net = Mlp::new(&spec(20, &[1], &[Activation::Linear], None), 13).unwrap();
     net.params_mut().iter_mut().for_each(|w| *w = 1.0);
-    net.set_dropout(Some(Dropout::new(0.8, &[0]).unwrap())).unwrap();
+    net.set_dropout(Some(Dropout::new(KeepP::new(0.8).unwrap(), &[0]).unwrap()))
+        .unwrap();
     let n = 4000;
     let x: Vec<f64> = (0..n * 20).map(|i| 1.0 + (i % 20) as f64 * 0.05).collect();
     let mut t = Tape::new();

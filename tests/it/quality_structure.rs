@@ -2,7 +2,7 @@
 //! they catch what the counting tests cannot, their simulated nulls agree with the exact ones
 //! where both exist, and the simulation is reproducible.
 
-use psoc::hw::HwModel;
+use psoc::hw::{HwModel, KeepP};
 use psoc::mask::{Hardware, Ideal, MaskSource, MaskVec};
 use psoc::quality::linear::{lc_null, rank_null};
 use psoc::quality::null::{self, NullKind, SIM_LC_BLOCKS, SIM_MATRICES};
@@ -55,7 +55,7 @@ fn an_lfsr_at_one_half_fails_rank_and_linear_complexity() {
 /// the spectrum: the DFT test fails, on 2^20 bits; the same number of fresh ideal bits pass.
 #[test]
 fn a_repeating_pattern_fails_the_spectral_test() {
-    let mut src = Ideal::new(0.8, 5).unwrap();
+    let mut src = Ideal::new(KeepP::new(0.8).unwrap(), 5).unwrap();
     let n = 1 << 20;
     let fresh = draw(&mut src, n);
     let period = 1000;
