@@ -96,17 +96,10 @@ fn battery(c: &mut Criterion) {
         src.fill(&mut v).unwrap();
         let words = v.into_vec();
         let keep = src.keep_p();
+        let level = quality::Level::new(0.01).unwrap();
         g.bench_function(format!("full_battery_p{p}_L{lanes}"), |b| {
             b.iter(|| {
-                let r = quality::analyze(
-                    "bench",
-                    &words,
-                    n as u64,
-                    lanes,
-                    keep,
-                    quality::Level::new(0.01).unwrap(),
-                )
-                .unwrap();
+                let r = quality::analyze("bench", &words, n as u64, lanes, keep, level).unwrap();
                 black_box(r.tests_failed);
             })
         });

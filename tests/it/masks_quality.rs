@@ -24,15 +24,8 @@ fn ideal_report(p: f64, seed: u64, stream: u64, bits: usize, lanes: u32, alpha: 
     )
     .unwrap();
     let words = draw(&mut src, bits);
-    quality::analyze(
-        "ideal",
-        &words,
-        bits as u64,
-        lanes,
-        src.keep_p(),
-        quality::Level::new(alpha).unwrap(),
-    )
-    .unwrap()
+    let level = quality::Level::new(alpha).unwrap();
+    quality::analyze("ideal", &words, bits as u64, lanes, src.keep_p(), level).unwrap()
 }
 
 fn failed(r: &Report) -> Vec<&'static str> {
@@ -156,15 +149,8 @@ fn hw_report(m: &HwModel, seed: u64) -> Report {
         hw.ledger().unwrap().energy_j() > 0.0,
         "the ledger records the cost"
     );
-    quality::analyze(
-        &m.name,
-        &words,
-        bits as u64,
-        hw.lanes(),
-        0.8,
-        quality::Level::new(0.01).unwrap(),
-    )
-    .unwrap()
+    let level = quality::Level::new(0.01).unwrap();
+    quality::analyze(&m.name, &words, bits as u64, hw.lanes(), 0.8, level).unwrap()
 }
 
 fn verdict(r: &Report, name: &str) -> Verdict {

@@ -23,15 +23,8 @@ fn an_lfsr_at_one_half_fails_rank_and_linear_complexity() {
     let mut hw = Hardware::new(&m, Some(KeepP::new(0.5).unwrap()), 1).unwrap();
     let bits = 1 << 20;
     let words = draw(&mut hw, bits);
-    let r = quality::analyze(
-        "cmos-lfsr",
-        &words,
-        bits as u64,
-        hw.lanes(),
-        0.5,
-        quality::Level::new(0.01).unwrap(),
-    )
-    .unwrap();
+    let level = quality::Level::new(0.01).unwrap();
+    let r = quality::analyze("cmos-lfsr", &words, bits as u64, hw.lanes(), 0.5, level).unwrap();
     assert_eq!(r.verdict, Verdict::Fail, "{}", r.render_text());
     for name in ["binary_rank", "binary_rank_lanes", "linear_complexity_lanes"] {
         assert_eq!(
@@ -65,30 +58,15 @@ fn a_repeating_pattern_fails_the_spectral_test() {
         let b = (fresh[j / 64] >> (j % 64)) & 1;
         rep[i / 64] |= b << (i % 64);
     }
-    let r = quality::analyze(
-        "repeat",
-        &rep,
-        n as u64,
-        1,
-        src.keep_p(),
-        quality::Level::new(0.01).unwrap(),
-    )
-    .unwrap();
+    let level = quality::Level::new(0.01).unwrap();
+    let r = quality::analyze("repeat", &rep, n as u64, 1, src.keep_p(), level).unwrap();
     assert_eq!(
         r.test("spectral_dft").unwrap().verdict,
         Verdict::Fail,
         "{}",
         r.render_text()
     );
-    let f = quality::analyze(
-        "fresh",
-        &fresh,
-        n as u64,
-        1,
-        src.keep_p(),
-        quality::Level::new(0.01).unwrap(),
-    )
-    .unwrap();
+    let f = quality::analyze("fresh", &fresh, n as u64, 1, src.keep_p(), level).unwrap();
     assert_ne!(
         f.test("spectral_dft").unwrap().verdict,
         Verdict::Fail,
