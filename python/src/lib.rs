@@ -517,6 +517,7 @@ fn epp_synthetic<'py>(
         host_cycles_per_request: count("host_cycles", host_cycles, MAX_HOST_CYCLES)?,
     };
     let seed = seed_of(seed)?;
+    let keep = keep.map(KeepP::new).transpose().map_err(py_err)?;
     let r = py
         .detach(|| psoc::epp::evaluate(&model, &w, keep, seed))
         .map_err(py_err)?;
@@ -621,9 +622,10 @@ fn analyze<'py>(
         None => have,
         Some(v) => count("n_bits", v, have)?,
     };
+    let level = psoc::quality::Level::new(alpha).map_err(py_err)?;
     let weak = weak.unwrap_or_else(|| psoc::quality::default_weak(alpha));
     let r = py
-        .detach(|| psoc::quality::analyze_with(source, &words, n, lanes, keep, alpha, weak))
+        .detach(|| psoc::quality::analyze_with(source, &words, n, lanes, keep, level, weak))
         .map_err(py_err)?;
     to_py(py, &r)
 }
@@ -639,9 +641,11 @@ fn analyze_trace<'py>(
     alpha: f64,
     weak: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let level = psoc::quality::Level::new(alpha).map_err(py_err)?;
+    let keep = keep.map(KeepP::new).transpose().map_err(py_err)?;
     let weak = weak.unwrap_or_else(|| psoc::quality::default_weak(alpha));
     let r = py
-        .detach(|| psoc::quality::analyze_trace(&path, keep, alpha, weak))
+        .detach(|| psoc::quality::analyze_trace(&path, keep, level, weak))
         .map_err(py_err)?;
     to_py(py, &r)
 }

@@ -11,12 +11,15 @@
 //! with the host resolved (`float` for ideal masks when none is named) and no-dropout written
 //! one way (dropout at `none` and keep 1 are one setting: no mask is drawn in either).
 
+use super::design_report::Compared;
 use super::report::fixed;
 use crate::error::{Error, Result};
 use crate::physics::phi;
 use crate::report::{csv_line, csv_num};
+use crate::stats::boundaries::nominal_levels;
 use crate::stats::multiplicity::dunnett_critical;
-use crate::stats::sequential::{ComparisonFamily, Spending, nominal_levels};
+use crate::stats::sequential::ComparisonFamily;
+use crate::stats::spending::Spending;
 use crate::stats::{mean_sd, t_quantile};
 use crate::sweep::decide::{self, kinds};
 use crate::sweep::design::{Design, Test};
@@ -49,10 +52,8 @@ fn match_key(cfg: &crate::train::TrainConfig) -> Result<String> {
 /// One comparison planned.
 #[derive(Debug, Clone, Serialize)]
 pub struct Row {
-    pub family: String,
-    pub arm: String,
-    pub reference: String,
-    pub test: Test,
+    #[serde(flatten)]
+    pub compared: Compared,
     /// Pilot seeds of the arm, of the reference, and shared.
     pub pilot_n_arm: usize,
     pub pilot_n_reference: usize,
@@ -241,16 +242,13 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
                     }
                 }
             };
-            let a1 = d.alpha / m as f64;
+            let a1 = d.alpha.get() / m as f64;
             let n_max = d.seeds.n_max as f64;
             let lv = last_level(a1, true);
             let power_at_n_max =
                 phi(f.spec.delta / sd_p * n_max.sqrt() - t_quantile(1.0 - lv / 2.0, n_max - 1.0));
             rows.push(Row {
-                family: f.spec.name.clone(),
-                arm: lay.labels[c.arm].clone(),
-                reference: lay.labels[c.reference].clone(),
-                test: c.test,
+                compared: Compared::of(&f.spec.name, &lay, c),
                 pilot_n_arm: va.len(),
                 pilot_n_reference: vb.len(),
                 pilot_n_paired: pairs.len(),
@@ -263,7 +261,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
                 sd_eff_paired: sd_p,
                 sd_eff_unpaired: sd_u,
                 n_first_step: n_for(sd_p, a1),
-                n_last_step: n_for(sd_p, d.alpha),
+                n_last_step: n_for(sd_p, d.alpha.get()),
                 n_first_step_unpaired: n_for(sd_u, a1),
                 power_at_n_max,
             });
@@ -275,7 +273,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
         }
         // Holm (one look) against Dunnett's single step on the same pilot p-values.
         let mut fam = ComparisonFamily::new(
-            d.alpha,
+            d.alpha.get(),
             spending,
             f.comparisons.iter().map(|c| kinds(c.test)).collect(),
         )?;
@@ -292,8 +290,8 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
         let correlation = 1.0 / (1.0 + fr);
         // A comparison's nulls exclude each other, so each hypothesis is tested at the family's
         // Dunnett level: two-sided for d = 0 and d = −δ, one-sided for TOST's two halves.
-        let p_two = 2.0 * phi(-dunnett_critical(m, correlation, d.alpha, true));
-        let p_one = phi(-dunnett_critical(m, correlation, d.alpha, false));
+        let p_two = 2.0 * phi(-dunnett_critical(m, correlation, d.alpha.get(), true));
+        let p_one = phi(-dunnett_critical(m, correlation, d.alpha.get(), false));
         let dunnett = pilot_p
             .iter()
             .filter(|p| p[0] <= p_two || p.get(1).is_some_and(|q| *q <= p_one))
@@ -310,7 +308,7 @@ pub fn plan_design(plan: &Plan, pilots: &[Plan]) -> Result<DesignPower> {
     Ok(DesignPower {
         column: d.column.clone(),
         metric: d.metric.to_string(),
-        alpha: d.alpha,
+        alpha: d.alpha.get(),
         power: d.power,
         rows,
         procedures,
@@ -341,13 +339,10 @@ impl DesignPower {
         for r in &self.rows {
             s += &format!(
                 "| {} | {} | {} | {} | {}, {}, {} | {} | {}, {} | {:.2} | {} ({}) | {} ({}) | {} | {:.2} |\n",
-                r.family,
-                r.arm,
-                r.reference,
-                match r.test {
-                    Test::Difference => "difference",
-                    Test::Margin => "margin −δ",
-                },
+                r.compared.family,
+                r.compared.arm,
+                r.compared.reference,
+                r.compared.test_words(),
                 r.pilot_n_arm,
                 r.pilot_n_reference,
                 r.pilot_n_paired,
@@ -390,34 +385,33 @@ impl DesignPower {
 
     /// One row per comparison.
     pub fn csv(&self) -> String {
-        let mut s = csv_line(&[
-            "family",
-            "arm",
-            "reference",
-            "test",
-            "pilot_n_arm",
-            "pilot_n_reference",
-            "pilot_n_paired",
-            "pilot_diff",
-            "sd_arm",
-            "sd_reference",
-            "rho",
-            "factor_arm",
-            "factor_reference",
-            "sd_eff_paired",
-            "sd_eff_unpaired",
-            "n_first_step",
-            "n_last_step",
-            "n_first_step_unpaired",
-            "power_at_n_max",
-        ]);
+        let mut s = csv_line(
+            &[
+                &Compared::CSV_COLUMNS[..],
+                &[
+                    "pilot_n_arm",
+                    "pilot_n_reference",
+                    "pilot_n_paired",
+                    "pilot_diff",
+                    "sd_arm",
+                    "sd_reference",
+                    "rho",
+                    "factor_arm",
+                    "factor_reference",
+                    "sd_eff_paired",
+                    "sd_eff_unpaired",
+                    "n_first_step",
+                    "n_last_step",
+                    "n_first_step_unpaired",
+                    "power_at_n_max",
+                ],
+            ]
+            .concat(),
+        );
         let n = |x: Option<usize>| x.map_or(String::new(), |v| v.to_string());
         for r in &self.rows {
-            s += &csv_line(&[
-                r.family.clone(),
-                r.arm.clone(),
-                r.reference.clone(),
-                format!("{:?}", r.test).to_lowercase(),
+            let mut cells = r.compared.csv_cells();
+            cells.extend([
                 r.pilot_n_arm.to_string(),
                 r.pilot_n_reference.to_string(),
                 r.pilot_n_paired.to_string(),
@@ -434,6 +428,7 @@ impl DesignPower {
                 n(r.n_first_step_unpaired),
                 csv_num(Some(r.power_at_n_max)),
             ]);
+            s += &csv_line(&cells);
         }
         s
     }
@@ -444,16 +439,10 @@ impl super::output::Study for DesignPower {
     fn stem(&self) -> &'static str {
         "power"
     }
-    fn heading(&self) -> &'static str {
-        ""
-    }
     fn markdown(&self) -> String {
         DesignPower::markdown(self)
     }
     fn csv(&self) -> String {
         DesignPower::csv(self)
-    }
-    fn figures(&self, _title: &str) -> crate::error::Result<Vec<(String, String)>> {
-        Ok(Vec::new())
     }
 }

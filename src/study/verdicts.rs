@@ -18,7 +18,8 @@
 use super::report::{ALPHA, Setting, fixed, pval};
 use crate::error::{Error, Result};
 use crate::report::{csv_line, csv_num};
-use crate::stats::sequential::{Family, Kind, Spending};
+use crate::stats::sequential::{Family, Kind};
+use crate::stats::spending::Spending;
 use crate::stats::{self, mean_sd};
 use crate::sweep::grid::Decision;
 use crate::sweep::looks::{self, Looks, Verdict};
@@ -175,7 +176,7 @@ pub fn decide(
                 let (_, sb, nb) = mean_sd(b);
                 let pooled = ((sa * sa + sb * sb) / 2.0).sqrt();
                 let n = na.min(nb);
-                let level = design.alpha / h.max(1) as f64;
+                let level = design.alpha.get() / h.max(1) as f64;
                 Some(Comparison {
                     diff: w.diff,
                     diff_ci95: w.diff_interval(0.05),
@@ -203,7 +204,7 @@ pub fn decide(
         column: design.column.clone(),
         metric: design.metric.to_string(),
         delta: design.delta,
-        alpha: design.alpha,
+        alpha: design.alpha.get(),
         hypotheses: h,
         procedure: if sequential {
             format!(
@@ -257,7 +258,7 @@ fn one_look(
         .iter()
         .flat_map(|_| [Kind::TwoSided, Kind::OneSided])
         .collect();
-    let mut f = Family::new(d.alpha, Spending::OBrienFleming, kinds)?;
+    let mut f = Family::new(d.alpha.get(), Spending::OBrienFleming, kinds)?;
     let mut p = Vec::new();
     for &i in comparisons {
         p.push(stats::welch(&primary[i], &primary[control]).p);
@@ -453,7 +454,7 @@ pub fn adhoc_design(column: &str, metric: Metric, delta: f64) -> Result<Decision
         metric,
         control: serde_json::Map::new(),
         delta,
-        alpha: ALPHA,
+        alpha: crate::quality::PlanAlpha::constant(ALPHA),
         power: 0.8,
         seeds: crate::sweep::grid::Seeds {
             first: 0,
@@ -480,10 +481,5 @@ impl super::output::Study for Decided {
 
     fn csv(&self) -> String {
         Decided::csv(self)
-    }
-
-    fn figures(&self, title: &str) -> Result<Vec<(String, String)>> {
-        let _ = title;
-        Ok(Vec::new())
     }
 }

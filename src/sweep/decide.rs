@@ -19,7 +19,8 @@ use crate::error::{Error, Result};
 use crate::report::write_json;
 use crate::stats::mean_sd;
 use crate::stats::overlap::{self, Difference};
-use crate::stats::sequential::{ComparisonFamily, Kind, Spending};
+use crate::stats::sequential::{ComparisonFamily, Kind};
+use crate::stats::spending::Spending;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -412,7 +413,7 @@ fn replay(d: &Design, lay: &Layout, fi: usize, r: &Record) -> Result<ComparisonF
     };
     let f = &lay.resolved.families[fi];
     let mut fam = ComparisonFamily::new(
-        d.alpha,
+        d.alpha.get(),
         spending,
         f.comparisons.iter().map(|c| kinds(c.test)).collect(),
     )?;
