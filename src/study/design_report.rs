@@ -379,8 +379,12 @@ impl DesignReport {
         );
         for f in &self.families {
             s += &format!(
-                "## {} (δ = {}, {} comparisons)\n\n{}\n\n",
-                f.name, f.delta, f.comparisons, f.question
+                "## {} (δ = {}, {} comparison{})\n\n{}\n\n",
+                f.name,
+                f.delta,
+                f.comparisons,
+                if f.comparisons == 1 { "" } else { "s" },
+                f.question
             );
             s += "| arm | reference | test | look | n (arm, ref, paired) | means | Δ paired [95%] | Δ unpaired [95%] | var ratio | p | level | power at δ | verdict |\n";
             s += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
