@@ -223,6 +223,23 @@ pub fn splice(doc: &str, origin: &str, exe: &Path, root: &Path) -> Result<String
     Ok(out)
 }
 
+/// One document of `psoc sweep doc`: with `update`, its blocks rewritten in place (when they
+/// changed), else checked ([`check`]); returns the line to report on it.
+pub fn refresh(doc: &Path, update: bool, exe: &Path, root: &Path) -> Result<String> {
+    let old = std::fs::read_to_string(doc).map_err(|e| Error::io_read(doc, e))?;
+    let origin = doc.display().to_string();
+    let new = splice(&old, &origin, exe, root)?;
+    if !update {
+        check(&old, &new, &origin)?;
+        return Ok(format!("{origin}: generated blocks up to date"));
+    }
+    if new != old {
+        crate::report::write_atomic(doc, new.as_bytes())?;
+    }
+    let what = if new == old { "unchanged" } else { "rewritten" };
+    Ok(format!("{origin}: generated blocks {what}"))
+}
+
 /// `--check-doc`: an error of kind TestFailed naming the first line that differs.
 pub fn check(doc: &str, new: &str, origin: &str) -> Result<()> {
     if doc == new {

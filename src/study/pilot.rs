@@ -307,6 +307,106 @@ pub struct Source {
     pub by: Option<String>,
 }
 
+impl Source {
+    /// A grid given as `DIR@AXIS=VALUE[,…][@BY]`: its folder, its control and optionally the
+    /// axis it is faceted by; its plan loaded.
+    pub fn parse(g: &str) -> Result<Source> {
+        let mut parts = g.split('@');
+        let dir = std::path::PathBuf::from(parts.next().unwrap_or_default());
+        let control = parts
+            .next()
+            .ok_or_else(|| Error::bad_input(format!("`{g}`: give the control as DIR@AXIS=VALUE[@BY]")))?;
+        let by = parts.next().map(str::to_string);
+        let plan = crate::sweep::plan::load(&dir)?;
+        let control = control
+            .split(',')
+            .map(|kv| {
+                crate::sweep::grid::axis_value(kv).map_err(|e| e.context(format!("`{g}`: the control")))
+            })
+            .collect::<Result<_>>()?;
+        Ok(Source {
+            dir,
+            plan,
+            control,
+            by,
+        })
+    }
+}
+
+/// The candidate protocols when none is given: rllab's (every=1) and a set of cheaper ones.
+pub const DEFAULT_PROTOCOLS: [&str; 10] = [
+    "every=1",
+    "every=1,steps=1000",
+    "every=2,steps=1000",
+    "every=5",
+    "every=5,steps=1000",
+    "every=5,episodes=2",
+    "every=10",
+    "every=10,steps=1000",
+    "every=10,last=10",
+    "every=10,last=10,steps=1000",
+];
+
+/// What `psoc sweep pilot` is asked.
+#[derive(Debug, Clone)]
+pub struct PilotSettings {
+    /// Finished grids, each as [`Source::parse`] reads it.
+    pub grids: Vec<String>,
+    /// Candidate protocols; none: [`DEFAULT_PROTOCOLS`].
+    pub protocols: Vec<Protocol>,
+    /// Candidate metrics; none: final:10, auc and auc-half.
+    pub metrics: Vec<Metric>,
+    /// The progress.csv column scored.
+    pub column: String,
+    /// δ as a fraction of the control's mean.
+    pub delta_fraction: f64,
+    /// Longest episode, for cost bounds where episode lengths were not recorded.
+    pub max_episode_steps: f64,
+    /// Where pilot.md, pilot.csv and pilot.json go.
+    pub out: Option<std::path::PathBuf>,
+}
+
+impl PilotSettings {
+    /// Analyse the grids at the report's α and power, hand the Markdown to `say`, then write
+    /// the files.
+    pub fn run(&self, say: &mut dyn FnMut(&str)) -> Result<()> {
+        use super::output::Study as _;
+        let protocols: Vec<Protocol> = match self.protocols.is_empty() {
+            true => DEFAULT_PROTOCOLS
+                .iter()
+                .map(|p| Protocol::parse(p))
+                .collect::<Result<_>>()?,
+            false => self.protocols.clone(),
+        };
+        let metrics = match self.metrics.is_empty() {
+            true => vec![Metric::Final(10), Metric::Auc, Metric::AucHalf],
+            false => self.metrics.clone(),
+        };
+        let sources = self
+            .grids
+            .iter()
+            .map(|g| Source::parse(g))
+            .collect::<Result<Vec<_>>>()?;
+        let (alpha, power) = (super::report::ALPHA, super::report::POWER);
+        let (fraction, steps) = (self.delta_fraction, self.max_episode_steps);
+        let r = analyze(
+            &sources,
+            &protocols,
+            &metrics,
+            &self.column,
+            fraction,
+            alpha,
+            power,
+            steps,
+        )?;
+        say(&r.markdown());
+        if let Some(o) = &self.out {
+            r.write(o, "Pilot")?;
+        }
+        Ok(())
+    }
+}
+
 /// The largest seeds per arm a pilot looks for.
 pub const N_CAP: usize = 10_000;
 

@@ -14,6 +14,7 @@ use crate::stats::{self, mean_sd};
 use crate::sweep::looks::run_score;
 use crate::sweep::metric::Metric;
 use serde::Serialize;
+use std::path::PathBuf;
 
 /// The most seeds per arm `sweep power` looks for.
 pub const N_CAP: usize = 100_000;
@@ -87,6 +88,67 @@ pub fn plan_seeds_of_grid(
     let (settings, ctrl) = super::report::plan_settings(p, &control)?;
     let ctrl = ctrl.ok_or_else(|| missing("control"))?;
     plan_seeds(&settings, ctrl, &column, metric, delta, alpha, power)
+}
+
+/// What `psoc sweep power` is asked.
+#[derive(Debug, Clone)]
+pub struct PowerSettings {
+    /// The grid's folder.
+    pub dir: PathBuf,
+    /// The metric, δ, control and column, each defaulting to the grid's decision
+    /// ([`plan_seeds_of_grid`]).
+    pub metric: Option<Metric>,
+    pub delta: Option<f64>,
+    pub control: Vec<(String, String)>,
+    pub column: Option<String>,
+    /// Significance level and target power.
+    pub alpha: f64,
+    pub power: f64,
+    /// A design grid's pilot grids, whose runs plan its seeds
+    /// ([`super::design_power::plan_design`]).
+    pub pilots: Vec<PathBuf>,
+    /// Where power.md, power.csv and power.json go, relative to the current folder.
+    pub out: Option<PathBuf>,
+}
+
+impl PowerSettings {
+    /// Plan the seeds, hand the Markdown to `say`, then write the files.
+    pub fn run(&self, say: &mut dyn FnMut(&str)) -> Result<()> {
+        use super::output::Study as _;
+        use crate::sweep::plan;
+        let here = std::env::current_dir().map_err(|e| Error::internal(format!("current folder: {e}")))?;
+        let out = self.out.as_ref().map(|o| here.join(o));
+        if !self.pilots.is_empty() {
+            let mut loaded = Vec::new();
+            for p in &self.pilots {
+                loaded.push(plan::open(&here.join(p))?);
+            }
+            std::env::set_current_dir(&here).map_err(|e| Error::io_read(&here, e))?;
+            let t = super::design_power::plan_design(&plan::open(&self.dir)?, &loaded)?;
+            say(&t.markdown());
+            if let Some(o) = out {
+                t.write(&o, "Power of the design")?;
+            }
+            return Ok(());
+        }
+        let p = plan::open(&self.dir)?;
+        let (metric, delta, column) = (self.metric, self.delta, self.column.as_deref());
+        let t = plan_seeds_of_grid(
+            &p,
+            &self.dir,
+            metric,
+            delta,
+            &self.control,
+            column,
+            self.alpha,
+            self.power,
+        )?;
+        say(&t.markdown());
+        if let Some(o) = out {
+            t.write(&o, "Power")?;
+        }
+        Ok(())
+    }
 }
 
 /// Plan the seeds of every comparison of `settings` with `control`.

@@ -121,6 +121,9 @@ fn look_summary(l: &super::looks::Look) -> String {
 /// wants, then the look, then the runs the following look wants, until every comparison is
 /// decided or the last look is taken; the runs no look wants are left pending.
 pub fn run(plan: &Plan, opt: &RunOptions) -> Result<Outcome> {
+    if opt.jobs == 0 {
+        return Err(Error::out_of_range("jobs", 0, ">= 1"));
+    }
     super::store::refuse_packed(&plan.dir, "run")?;
     if plan.design.is_some() {
         return run_design(plan, opt);
@@ -278,6 +281,84 @@ pub fn status(plan: &Plan) -> Result<Vec<RunStatus>> {
             }
         })
         .collect())
+}
+
+impl Outcome {
+    /// The line `psoc sweep run` prints on the grid in `dir`, and an error naming the runs that
+    /// failed (their errors are in their folders).
+    pub fn summary(&self, dir: &std::path::Path) -> (String, Result<()>) {
+        let line = format!(
+            "{}: {} finished, {} failed, {} skipped (done, failed before, or running elsewhere)",
+            dir.display(),
+            self.finished.len(),
+            self.failed.len(),
+            self.skipped.len()
+        );
+        let res = match self.failed.is_empty() {
+            true => Ok(()),
+            false => Err(Error::internal(format!(
+                "runs {:?} failed; their errors are in their failed.json (`psoc sweep status {}`)",
+                self.failed,
+                dir.display()
+            ))),
+        };
+        (line, res)
+    }
+}
+
+/// What `psoc sweep status` prints of `plan`: every run's state and epochs with the totals, as
+/// a table (and a decision or design grid's looks) or as JSON.
+pub fn status_text(plan: &Plan, json: bool) -> Result<String> {
+    let st = status(plan)?;
+    let count = |name: &str| st.iter().filter(|s| s.state.name() == name).count();
+    let ed: usize = st.iter().map(|s| s.epochs_done).sum();
+    let et: usize = st.iter().map(|s| s.epochs).sum();
+    if json {
+        let v = json!({
+            "sweep": plan.name,
+            "runs": st,
+            "totals": { "runs": st.len(), "pending": count("pending"), "running": count("running"),
+                        "done": count("done"), "failed": count("failed"), "epochs_done": ed, "epochs": et },
+        });
+        return Ok(crate::report::pretty_json(&v)? + "\n");
+    }
+    let rows: Vec<Vec<String>> = st
+        .iter()
+        .map(|s| {
+            let note = match &s.state {
+                State::Failed { error } => error.lines().next().unwrap_or("").to_string(),
+                State::Running { host, pid } => format!("{host}, pid {pid}"),
+                State::Pending if s.wanted == Some(false) => {
+                    "not wanted yet (a later look) or not needed (its setting is decided)".into()
+                }
+                _ => String::new(),
+            };
+            let epochs = format!("{}/{}", s.epochs_done, s.epochs);
+            vec![
+                s.index.to_string(),
+                s.folder.clone(),
+                s.state.name().to_string(),
+                epochs,
+                note,
+            ]
+        })
+        .collect();
+    let mut text = crate::report::render_table(&["index", "folder", "state", "epochs", "note"], &rows);
+    text += &format!(
+        "{} runs: {} done, {} running, {} pending, {} failed; {ed} of {et} epochs done\n",
+        st.len(),
+        count("done"),
+        count("running"),
+        count("pending"),
+        count("failed")
+    );
+    if plan.decision.is_some() {
+        text += &super::looks::summary(plan)?;
+    }
+    if plan.design.is_some() {
+        text += &super::decide::status_text(plan)?;
+    }
+    Ok(text)
 }
 
 #[cfg(test)]

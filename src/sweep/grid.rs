@@ -24,6 +24,14 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::fmt;
 
+/// One `AXIS=VALUE` of a control setting, trimmed.
+pub fn axis_value(kv: &str) -> Result<(String, String)> {
+    kv.split_once('=')
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .filter(|(k, _)| !k.is_empty())
+        .ok_or_else(|| Error::bad_input(format!("`{kv}` is not AXIS=VALUE")))
+}
+
 /// The format tag of a grid file.
 pub const FORMAT: &str = "psoc-sweep/1";
 

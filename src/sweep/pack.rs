@@ -45,6 +45,32 @@ pub struct Packed {
     pub left: BTreeMap<String, usize>,
 }
 
+impl Packed {
+    /// The line `psoc sweep pack` prints on the grid in `dir`.
+    pub fn summary(&self, dir: &std::path::Path, keep_folders: bool) -> String {
+        let left: Vec<String> = self.left.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
+        format!(
+            "{}: packed {} files of {} runs ({} bytes) into {} ({} bytes){}{}",
+            dir.display(),
+            self.files,
+            self.runs,
+            self.bytes_in,
+            super::store::PACK_FILE,
+            self.bytes_out,
+            if keep_folders {
+                "; the folders are kept"
+            } else {
+                "; the packed files are removed"
+            },
+            if left.is_empty() {
+                String::new()
+            } else {
+                format!("; left in the run folders: {}", left.join(", "))
+            }
+        )
+    }
+}
+
 /// The files of a planned grid in `dir` that a pack holds: its grid files, and of each run in
 /// `plan` those of [`RUN_FILES`] present (policies as `policies` says).
 fn gather(plan: &Plan, policies: Policies) -> Result<(Files, BTreeMap<String, usize>)> {

@@ -81,6 +81,19 @@ pub enum Planned {
     Unchanged(usize),
 }
 
+impl Planned {
+    /// The line `psoc sweep plan` prints on the folder `out`.
+    pub fn line(&self, out: &Path) -> String {
+        match self {
+            Planned::New(n) => format!("{}: planned {n} runs (runs.csv lists them)", out.display()),
+            Planned::Unchanged(n) => format!(
+                "{}: already holds this grid's plan of {n} runs; nothing changed",
+                out.display()
+            ),
+        }
+    }
+}
+
 /// Plan the grid file `grid_path` into `dir`.
 pub fn plan(grid_path: &Path, dir: &Path) -> Result<Planned> {
     super::store::refuse_packed(dir, "plan a grid into")?;
@@ -188,6 +201,11 @@ pub fn enter(dir: &Path) -> Result<PathBuf> {
         std::env::set_current_dir(base).map_err(|e| Error::io_read(Path::new(base), e))?;
     }
     Ok(abs)
+}
+
+/// [`enter`] the grid folder `dir` and [`load`] its plan.
+pub fn open(dir: &Path) -> Result<Plan> {
+    load(&enter(dir)?)
 }
 
 /// Read the plan in `dir` (after [`enter`]): the runs of `runs.csv`, each with the settings

@@ -150,6 +150,24 @@ pub fn write_script(plan: &Plan, opt: &SlurmOptions, exe: &Path) -> Result<Optio
     Ok(Some((path, todo)))
 }
 
+/// `psoc sweep slurm` on the grid in `dir` (its `plan`): the script written, and with
+/// `submit` handed to sbatch; returns the lines to print (the script, its tasks, the job id).
+pub fn prepare(dir: &Path, plan: &Plan, opt: &SlurmOptions, exe: &Path, submit_it: bool) -> Result<String> {
+    match write_script(plan, opt, exe)? {
+        None => Ok(format!(
+            "{}: every run is done; no job to submit\n",
+            dir.display()
+        )),
+        Some((script, todo)) => {
+            let mut s = format!("{}: {} tasks\n", script.display(), todo.len());
+            if submit_it {
+                s += &format!("{}\n", submit(&script)?);
+            }
+            Ok(s)
+        }
+    }
+}
+
 /// Submit the script with `sbatch --parsable`; the array job's id.
 pub fn submit(script: &Path) -> Result<String> {
     let out = std::process::Command::new("sbatch")
