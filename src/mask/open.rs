@@ -54,6 +54,29 @@ pub struct OpenedSource {
     pub header: TraceHeader,
 }
 
+impl OpenedSource {
+    /// What `psoc masks record` says of the `bits` bits at `seed` it wrote into `output`: a
+    /// line on the trace, and one on their cost when the source keeps a ledger.
+    pub fn record_text(&self, output: &Path, bits: u64, seed: u64) -> String {
+        let mut s = format!(
+            "{}: {bits} bits, {} lanes, keep p {}, seed {seed} ({})\n",
+            output.display(),
+            self.lanes,
+            self.header.keep_p,
+            self.header.arch_name
+        );
+        if let Some(l) = self.source.ledger() {
+            s += &format!(
+                "cost: energy {:.6e} J, time {:.6e} s, stall fraction {:.4}\n",
+                l.energy_j(),
+                l.time_s(),
+                l.stall_fraction()
+            );
+        }
+        s
+    }
+}
+
 /// Open the source `a` names (bit_count of the header left 0).
 pub fn open_source(a: &OpenSpec) -> Result<OpenedSource> {
     let hw_path = match &a.source {

@@ -9,6 +9,7 @@
 //! * [`nist`]: the NIST SP 800-22 tests that assume p = ½;
 //! * [`null`]: simulated null laws at p ≠ ½, seeded and cached;
 //! * [`calibration`]: false-failure rates over many seeds, and detection power;
+//! * [`source`]: the battery on an opened mask source: one stream, many seeds, doubling lengths;
 //! * [`verdict`]: one test's outcome; [`bits`]: the bit-counting kernels the tests share.
 //!
 //! The distributions behind the p-values (χ² and binomial tails) and Holm's step-down are
@@ -27,6 +28,7 @@ pub mod linear;
 pub mod nist;
 pub mod null;
 pub mod sequence;
+pub mod source;
 pub mod spectral;
 pub mod verdict;
 
