@@ -7,4 +7,4 @@
 
 pub mod story;
 
-pub use story::{DemoConfig, run};
+pub use story::{DemoConfig, SHIPPED_HW, run};

@@ -18,6 +18,14 @@ use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The shipped architectures the demonstration compares by default.
+pub const SHIPPED_HW: [&str; 4] = [
+    "hw-models/software-baseline.json",
+    "hw-models/cmos-lfsr.json",
+    "hw-models/pcmos-sa1100.json",
+    "hw-models/pcmos-modern.json",
+];
+
 /// What the demonstration runs.
 #[derive(Debug, Clone)]
 pub struct DemoConfig {

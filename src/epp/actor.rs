@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::host::run::{MaskMode, RunConfig, RunReport, run};
 use crate::hw::{GenKind, HwModel};
 use crate::mask::{Hardware, MaskSource};
+use crate::nn::DropoutAt;
 use serde::Serialize;
 
 /// Default layers: Hopper-v5's DDPG actor, 11 → 32 → 32 → 3.
@@ -33,6 +34,26 @@ pub struct ActorWorkload {
     pub keep: f64,
     pub forwards: u64,
     pub seed: u64,
+}
+
+impl ActorWorkload {
+    /// The workload of the network `layers` dropping at `dropout_at` (an error naming the field
+    /// `dropout_at` for a position the network does not have).
+    pub fn new(
+        layers: Vec<usize>,
+        dropout_at: &DropoutAt,
+        keep: f64,
+        forwards: u64,
+        seed: u64,
+    ) -> Result<Self> {
+        Ok(ActorWorkload {
+            dropout_at: dropout_at.positions(layers.len().saturating_sub(2))?,
+            layers,
+            keep,
+            forwards,
+            seed,
+        })
+    }
 }
 
 /// Where the energy and time of one forward pass go.

@@ -357,3 +357,18 @@ impl ActorReport {
         })
     }
 }
+
+impl super::output::WorkloadReport for ActorReport {
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+    fn text(&self) -> String {
+        ActorReport::text(self)
+    }
+    fn json(&self) -> serde_json::Value {
+        ActorReport::json(self)
+    }
+    fn write(&self, out: &Path) -> Result<String> {
+        ActorReport::write(self, out).map(str::to_string)
+    }
+}

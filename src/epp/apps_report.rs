@@ -233,3 +233,18 @@ impl<A: App> AppReport<A> {
         Ok(format!("{{{names}}}"))
     }
 }
+
+impl<A: App> super::output::WorkloadReport for AppReport<A> {
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+    fn text(&self) -> String {
+        AppReport::text(self)
+    }
+    fn json(&self) -> serde_json::Value {
+        AppReport::json(self)
+    }
+    fn write(&self, out: &Path) -> Result<String> {
+        AppReport::write(self, out)
+    }
+}

@@ -227,3 +227,18 @@ impl BayesnetReport {
         })
     }
 }
+
+impl super::output::WorkloadReport for BayesnetReport {
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+    fn text(&self) -> String {
+        BayesnetReport::text(self)
+    }
+    fn json(&self) -> serde_json::Value {
+        BayesnetReport::json(self)
+    }
+    fn write(&self, out: &Path) -> Result<String> {
+        BayesnetReport::write(self, out).map(str::to_string)
+    }
+}

@@ -57,6 +57,18 @@ impl Demand {
     }
 }
 
+/// `psoc simulate`: `d` checked, then run on the architecture in `hw` (default: the embedded
+/// pcmos-sa1100 model), reported as JSON or text.
+pub fn simulate_file(hw: Option<&std::path::Path>, d: &Demand, json: bool) -> Result<String> {
+    d.check()?;
+    let (model, _text, origin) = HwModel::load_or_default(hw)?;
+    let sim = simulate(&model, &origin, d)?;
+    Ok(match json {
+        true => crate::report::pretty_json(&sim.to_json())? + "\n",
+        false => sim.text(),
+    })
+}
+
 /// Run `model` (loaded from `origin`, a name for messages) under `d`.
 pub fn simulate(model: &HwModel, origin: &str, d: &Demand) -> Result<Simulation> {
     d.check()?;

@@ -10,7 +10,7 @@
 //!   it leaves beside its results;
 //! * [`synthetic_report`], [`actor_report`], [`bayesnet_report`], [`apps_report`]: each
 //!   workload's report (one for the three applications), as text, JSON, CSV and SVG, written
-//!   atomically;
+//!   atomically; [`output`]: what they all offer the CLI (notes, text, JSON, files);
 //! * [`supplies`]: one bit supply per distinct probability on the host's one time base, shared
 //!   by the sampling workloads;
 //! * [`points`]: a workload over architectures × points, unservable architectures noted, and
@@ -35,6 +35,7 @@ pub mod bayesnet_report;
 pub mod demand;
 pub mod gamma;
 pub mod hyperenc;
+pub mod output;
 pub mod pca;
 pub mod points;
 pub mod rnn;

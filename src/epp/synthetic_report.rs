@@ -451,3 +451,27 @@ impl FluxSweepReport {
         Ok("{gamma_vs_flux.csv, gamma_vs_flux.json, gamma_vs_flux.svg, config.json, resolved/}")
     }
 }
+
+impl super::output::WorkloadReport for SyntheticReport {
+    fn text(&self) -> String {
+        SyntheticReport::text(self)
+    }
+    fn json(&self) -> serde_json::Value {
+        SyntheticReport::json(self)
+    }
+    fn write(&self, out: &Path) -> Result<String> {
+        SyntheticReport::write(self, out).map(str::to_string)
+    }
+}
+
+impl super::output::WorkloadReport for FluxSweepReport {
+    fn text(&self) -> String {
+        FluxSweepReport::text(self)
+    }
+    fn json(&self) -> serde_json::Value {
+        FluxSweepReport::json(self)
+    }
+    fn write(&self, out: &Path) -> Result<String> {
+        FluxSweepReport::write(self, out).map(str::to_string)
+    }
+}

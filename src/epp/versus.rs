@@ -101,6 +101,16 @@ pub struct VersusReport {
 }
 
 impl VersusReport {
+    /// [`VersusReport::measure`] of the architecture in `hw` (default: the embedded
+    /// pcmos-sa1100 model) against the one in `against`.
+    pub fn measure_files(hw: Option<&Path>, against: &Path, fluxes: &[f64], seed: u64) -> Result<Self> {
+        let load = |f: Option<&Path>| -> Result<Architecture> {
+            let (model, text, origin) = crate::hw::HwModel::load_or_default(f)?;
+            Ok(Architecture { model, text, origin })
+        };
+        Self::measure(load(hw)?, load(Some(against))?, fluxes, seed)
+    }
+
     /// Run the synthetic workload at each of `fluxes`, then the PSOC papers' applications
     /// (`rnn`, `pca`, `hyperenc` at their defaults), on both architectures (each at its own
     /// file's operating point), from `seed`. Both must have a coprocessor; an application one
