@@ -259,3 +259,29 @@ pub fn write_files(out: &Path, pts: &[KeepPoint]) -> Result<()> {
     }
     Ok(())
 }
+
+/// `psoc hw sweep-keep`: the curve of every file in `files` on the grid from `min` to `max`,
+/// as text, its files written into `out` (with a line naming them).
+pub fn sweep_files(
+    files: &[std::path::PathBuf],
+    min: f64,
+    max: f64,
+    points: usize,
+    out: Option<&Path>,
+) -> Result<String> {
+    let grid = keep_grid(min, max, points)?;
+    let mut pts = Vec::new();
+    for f in files {
+        let (model, _, origin) = HwModel::load_or_default(Some(f))?;
+        pts.extend(keep_curve(&model, &origin, &grid)?);
+    }
+    let mut text = render_text(&pts);
+    if let Some(out) = out {
+        write_files(out, &pts)?;
+        text += &format!(
+            "written: {}/{{keep_energy.csv, keep_energy.json, keep_energy.svg, keep_switch_energy.svg}}\n",
+            out.display()
+        );
+    }
+    Ok(text)
+}

@@ -316,6 +316,17 @@ fn wrap(text: &str, width: usize, indent: &str) -> String {
     out
 }
 
+/// `psoc hw show`: the file's (or the embedded default's) resolved view at `keep`, as text or
+/// JSON.
+pub fn show(file: Option<&std::path::Path>, keep: Option<f64>, json: bool) -> crate::error::Result<String> {
+    let (model, _text, origin) = crate::hw::HwModel::load_or_default(file)?;
+    let resolved = super::resolved::resolve(&model, keep).map_err(|e| e.context(origin.as_str()))?;
+    Ok(match json {
+        true => crate::report::pretty_json(&resolved)? + "\n",
+        false => render_text(&resolved),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

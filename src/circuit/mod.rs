@@ -7,7 +7,7 @@
 //! switching threshold, the delays, the supply charge and the leakage ([`characterize`]), fits
 //! the delay and energy models on some supplies and tests them on the others ([`fit`]), and
 //! writes the evidence and a `psoc-hw/1` file made from it ([`record`]; its text report,
-//! [`record_text`]).
+//! [`record_text`]); [`job`] is `psoc hw characterize`'s whole job over them.
 //!
 //! Offers the rooms above the [`record::Characterization`] (run, read, written) and the
 //! hardware file it makes. Uses `hw` (the file format and its switch law), `physics`, `rng`
@@ -15,6 +15,7 @@
 
 pub mod characterize;
 pub mod fit;
+pub mod job;
 pub mod netlist;
 pub mod ngspice;
 pub mod noise;

@@ -834,6 +834,32 @@ impl HwModel {
             .expect("the embedded default hardware model is valid (checked by tests)")
     }
 
+    /// `psoc hw validate`: every file loaded, a line on each valid one handed to `ok` and each
+    /// invalid one's error to `bad` (once: the summary error returned then repeats none).
+    pub fn validate_files(
+        files: &[std::path::PathBuf],
+        ok: &mut dyn FnMut(&str),
+        bad: &mut dyn FnMut(&Error),
+    ) -> Result<()> {
+        let mut failed = 0usize;
+        for f in files {
+            match HwModel::load(f) {
+                Ok(m) => ok(&format!("{}: ok ({})", f.display(), m.name)),
+                Err(e) => {
+                    failed += 1;
+                    bad(&e);
+                }
+            }
+        }
+        match failed {
+            0 => Ok(()),
+            _ => Err(Error::bad_input(format!(
+                "{failed} of {} hardware file(s) invalid",
+                files.len()
+            ))),
+        }
+    }
+
     /// Load `path`, or the embedded default when `None`. Returns the model and its source text
     /// (for hashing and for writing beside results).
     pub fn load_or_default(path: Option<&Path>) -> Result<(HwModel, String, String)> {
