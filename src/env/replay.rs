@@ -39,6 +39,22 @@ pub fn rollout_files(env: &str, state: &Path, actions: &Path) -> Result<Rollout>
     Ok(Rollout { env: e.name(), steps })
 }
 
+/// [`rollout_files`], the rollout written as JSON (one line) into `out`; returns the line to
+/// report.
+pub fn rollout_to_file(env: &str, state: &Path, actions: &Path, out: &Path) -> Result<String> {
+    let doc = rollout_files(env, state, actions)?;
+    let mut text =
+        serde_json::to_string(&doc).map_err(|e| Error::internal(format!("serialising the rollout: {e}")))?;
+    text.push('\n');
+    crate::report::write_atomic(out, text.as_bytes())?;
+    Ok(format!(
+        "{}: {} steps of {} written",
+        out.display(),
+        doc.steps.len(),
+        doc.env
+    ))
+}
+
 /// A JSON file as `T`; errors name the file and the JSON path.
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = fs::read_to_string(path).map_err(|e| Error::io_read(path, e))?;

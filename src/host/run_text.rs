@@ -2,10 +2,22 @@
 //! formats per layer, the cost of one forward pass, the run's totals and saturations, and the
 //! ledger, as tables in engineering notation.
 
-use super::run::{MaskMode, RunReport};
+use super::run::{MaskMode, RunConfig, RunReport};
 use crate::chip::ledger::ledger_table;
 use crate::hw::FormatMode;
 use crate::report::{eng, render_table};
+
+/// `psoc host run`: `cfg` checked (its errors name its fields, not the file), run on the
+/// architecture in `hw` (default: the embedded pcmos-sa1100 model), reported as JSON or text.
+pub fn run_file(hw: Option<&std::path::Path>, cfg: &RunConfig, json: bool) -> crate::error::Result<String> {
+    let (model, _, origin) = crate::hw::HwModel::load_or_default(hw)?;
+    super::run::validate(cfg)?;
+    let rep = super::run::run(&model, cfg).map_err(|e| e.context(&origin))?;
+    Ok(match json {
+        true => crate::report::pretty_json(&rep)? + "\n",
+        false => rep.text(&origin),
+    })
+}
 
 impl RunReport {
     /// The human report of `psoc host run`: configuration, per-forward cost, totals,

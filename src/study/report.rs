@@ -487,6 +487,46 @@ impl Report {
     }
 }
 
+/// `psoc train compare`: finished runs of several settings, each a label and folders holding
+/// progress.csv or `seed-S/` runs, the first the control of the Welch tests; the table goes to
+/// `say`, then the learning curves (mean, 95% band over seeds) to `svg`.
+pub fn compare_runs(
+    settings: &[(String, Vec<PathBuf>)],
+    column: &str,
+    last: usize,
+    svg: Option<&Path>,
+    say: &mut dyn FnMut(&str),
+) -> Result<()> {
+    let mut groups = Vec::new();
+    for (label, dirs) in settings {
+        let mut runs: Vec<PathBuf> = Vec::new();
+        for dir in dirs {
+            let found = crate::train::folders::run_folders(dir)?;
+            if found.is_empty() {
+                return Err(Error::bad_input(format!(
+                    "{label}: {} holds no progress.csv",
+                    dir.display()
+                )));
+            }
+            runs.extend(found);
+        }
+        let (label, unfinished) = (label.clone(), 0);
+        groups.push(Setting {
+            label,
+            runs,
+            unfinished,
+        });
+    }
+    let r = analyze(&groups, Some(0), column, last)?;
+    say(&r.markdown());
+    if let Some(p) = svg {
+        let y = format!("{column} (mean, 95% band over seeds)");
+        let svg = curves_svg(&r.curves, column, &y, false)?;
+        crate::report::write_atomic(p, svg.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// Mean lines with translucent 95% bands, against epochs or environment steps
 /// ([`crate::report::plot::bands_svg`]).
 pub fn curves_svg(curves: &[Curve], title: &str, y_desc: &str, by_steps: bool) -> Result<String> {

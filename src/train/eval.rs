@@ -15,6 +15,7 @@ use crate::mask::MaskSource;
 use crate::nn::{Dropout, Masks, Tape};
 use crate::rl::ddpg::scale_action;
 use serde::Serialize;
+use std::path::Path;
 
 /// Most episodes one evaluation runs (a bound on the trajectory kept in memory: at most
 /// 10⁴ × the task's 1000-step limit).
@@ -190,4 +191,61 @@ pub fn write_eval(out: &std::path::Path, run_dir: &std::path::Path, eval: &Polic
         "masks": eval.masks,
     });
     report::write_json(&out.join("config.json"), &config)
+}
+
+/// `psoc eval`: the policy of the run in `run_dir` evaluated with `settings`, its files written
+/// into `out` (default `RUN_DIR/eval`); the summary as JSON (without the trajectory) or the
+/// episodes as a table.
+pub fn evaluate_run(
+    run_dir: &Path,
+    settings: &EvalSettings,
+    out: Option<&Path>,
+    json: bool,
+) -> Result<String> {
+    use crate::report::{eng, pretty_json, render_table};
+    let policy = super::policy::load_policy(run_dir)?;
+    let ev = evaluate_policy(&policy, settings)?;
+    let out = out.map_or_else(|| run_dir.join("eval"), Path::to_path_buf);
+    write_eval(&out, run_dir, &ev)?;
+    if json {
+        let returns: Vec<f64> = ev.episodes.iter().map(|e| e.return_sum).collect();
+        let steps: Vec<usize> = ev.episodes.iter().map(|e| e.steps).collect();
+        let v = serde_json::json!({
+            "env": ev.env, "settings": ev.settings, "masks": ev.masks, "mask_bits": ev.mask_bits,
+            "returns": returns, "steps": steps, "mean_return": ev.mean_return(),
+            "out": out.display().to_string(),
+        });
+        return Ok(pretty_json(&v)? + "\n");
+    }
+    let rows: Vec<Vec<String>> = ev
+        .episodes
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            vec![
+                i.to_string(),
+                e.seed.to_string(),
+                format!("{:.3}", e.return_sum),
+                e.steps.to_string(),
+                if e.terminated { "terminated" } else { "time limit" }.into(),
+            ]
+        })
+        .collect();
+    let dropout = match settings.keep {
+        Some(k) => format!(
+            "dropout on at keep {k} ({} masks, {} bits)",
+            policy.cfg.masks, ev.mask_bits
+        ),
+        None => "dropout off".into(),
+    };
+    Ok(format!(
+        "{}: {} episodes of `{}`, {dropout}\n\n{}\nmean return {:.3}; control step {}; written: {}/{{returns.csv, trajectory.json, config.json}}\n",
+        run_dir.display(),
+        ev.episodes.len(),
+        ev.env,
+        render_table(&["episode", "seed", "return", "steps", "end"], &rows),
+        ev.mean_return(),
+        eng(ev.dt_s, "s"),
+        out.display()
+    ))
 }

@@ -69,6 +69,112 @@ pub fn seed_runs(
     Ok(runs)
 }
 
+/// What `psoc train` is asked: new runs into `out` (one per seed of `seeds`, else one) with the
+/// settings of the defaults, the file `config` and the `overrides`; or, with `resume`, the run
+/// in that folder (or each `seed-S` run of it) continued from its last checkpoint.
+#[derive(Debug, Clone, Default)]
+pub struct Launch {
+    pub resume: Option<PathBuf>,
+    pub out: Option<PathBuf>,
+    pub config: Option<PathBuf>,
+    pub overrides: Vec<(&'static str, serde_json::Value)>,
+    pub seeds: Option<Vec<u64>>,
+    /// Runs at a time, when there are several.
+    pub jobs: usize,
+    /// Plain lines instead of progress bars.
+    pub plain: bool,
+    pub outputs: super::run::Outputs,
+}
+
+/// The runs a [`Launch`] ran: each one's folder and how it ended.
+#[derive(Debug)]
+pub struct Launched {
+    pub runs: Vec<(PathBuf, Result<super::run::RunSummary>)>,
+    /// Several runs side by side: one's failure did not stop the others.
+    pub several: bool,
+}
+
+impl Launched {
+    /// Hand each finished run's line to `ok` and, of several runs, each failure to `bad`; the
+    /// error of one run is returned as it is, of several as one summary.
+    pub fn finish(self, ok: &mut dyn FnMut(&str), bad: &mut dyn FnMut(&Error)) -> Result<()> {
+        let mut first_err = None;
+        for (dir, r) in self.runs {
+            match r {
+                Ok(s) => ok(&s.line(&dir)),
+                Err(e) if !self.several => return Err(e),
+                Err(e) => {
+                    bad(&e);
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        match first_err {
+            Some(e) => Err(Error {
+                field: None,
+                kind: e.kind,
+                message: "one or more runs failed (see above)".into(),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Run what `l` asks: one run here, with its own progress; several `l.jobs` at a time.
+pub fn launch(l: &Launch) -> Result<Launched> {
+    use super::run::{resume_with, run_many, start_with};
+    use super::{Reporter, TrainConfig};
+    let one = |dir: PathBuf, s| {
+        Ok(Launched {
+            runs: vec![(dir, s)],
+            several: false,
+        })
+    };
+    let runs: Vec<(TrainConfig, PathBuf, bool)> = match (&l.resume, &l.out) {
+        (Some(dir), _) => {
+            // A multi-seed folder holds seed-S sub-folders.
+            let subs = seed_folders(dir)?;
+            if dir.join("config.json").exists() || subs.is_empty() {
+                return one(
+                    dir.clone(),
+                    resume_with(dir, &Reporter::auto("", l.plain), &l.outputs),
+                );
+            }
+            subs.into_iter()
+                .map(|p| (TrainConfig::default(), p, true))
+                .collect()
+        }
+        (None, None) => return Err(Error::in_field("out", "required unless a run is resumed")),
+        (None, Some(out)) => {
+            let text = match &l.config {
+                Some(p) => Some((
+                    std::fs::read_to_string(p).map_err(|e| Error::io_read(p, e))?,
+                    p.display().to_string(),
+                )),
+                None => None,
+            };
+            let config = text.as_ref().map(|(t, n)| (t.as_str(), n.as_str()));
+            let mut runs: Vec<(TrainConfig, PathBuf, bool)> =
+                seed_runs(config, &l.overrides, l.seeds.as_deref(), out)?
+                    .into_iter()
+                    .map(|(c, d)| (c, d, false))
+                    .collect();
+            if runs.len() == 1 {
+                let (cfg, dir, _) = runs.remove(0);
+                let s = start_with(&cfg, &dir, &Reporter::auto("", l.plain), &l.outputs);
+                return one(dir, s);
+            }
+            runs
+        }
+    };
+    let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
+    let results = run_many(runs, l.jobs, l.plain, &l.outputs);
+    Ok(Launched {
+        runs: dirs.into_iter().zip(results).collect(),
+        several: true,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

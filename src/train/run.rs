@@ -102,6 +102,19 @@ pub struct RunSummary {
     pub final_return: f64,
 }
 
+impl RunSummary {
+    /// The line `psoc train` prints on the finished run in `dir`.
+    pub fn line(&self, dir: &Path) -> String {
+        format!(
+            "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
+            dir.display(),
+            self.epochs,
+            self.env_steps,
+            self.final_return
+        )
+    }
+}
+
 /// What a run writes besides the files every run writes: options that change no result, so
 /// they are not settings (config.json does not hold them and a grid's runs do not differ by them).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

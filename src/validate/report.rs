@@ -235,6 +235,37 @@ impl Report {
         let after = after.strip_prefix('\n').unwrap_or(after);
         Ok(format!("{}{}{}", &doc[..a], self.markdown(), after))
     }
+
+    /// The Markdown file `doc`'s block: with `update` rewritten in place (when it changed),
+    /// returning the line to report; else checked, an error of kind TestFailed when it is out
+    /// of date.
+    pub fn refresh_doc(&self, doc: &Path, update: bool) -> Result<Option<String>> {
+        let old = std::fs::read_to_string(doc).map_err(|e| Error::io_read(doc, e))?;
+        let new = self.splice_into(&old, &doc.display().to_string())?;
+        if !update && new != old {
+            return Err(Error {
+                field: None,
+                kind: ErrorKind::TestFailed,
+                message: format!(
+                    "{}: the generated block is out of date; run `psoc validate --update-doc {}`",
+                    doc.display(),
+                    doc.display()
+                ),
+            });
+        }
+        if !update {
+            return Ok(None);
+        }
+        if new != old {
+            crate::report::write_atomic(doc, new.as_bytes())?;
+        }
+        let what = if new == old {
+            "already current"
+        } else {
+            "rewritten"
+        };
+        Ok(Some(format!("{}: generated block {what}", doc.display())))
+    }
 }
 
 /// `v` in engineering notation (4 significant digits) with the entry's unit (`1`: none).
