@@ -18,17 +18,22 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Cmd {
     /// Validate and inspect hardware parameter files.
-    Hw(cli::hw::Args),
+    #[command(subcommand)]
+    Hw(cli::hw::HwCmd),
     /// Run the MuJoCo environments (Hopper-v5, HalfCheetah-v5): `psoc env rollout`.
-    Env(cli::env::Args),
+    #[command(subcommand)]
+    Env(cli::env::EnvCmd),
     /// Run the cycle-level coprocessor against a synthetic host demand; print its ledger.
     Simulate(cli::simulate::Args),
-    /// EPP of each architecture vs its software baseline (eq. 4 and eq. 5): `synthetic`, `actor`, `bayesnet`, `rnn`, `pca`, `hyperenc`.
-    Epp(cli::epp::Args),
-    /// Record, dump and analyse mask bitstreams (`record`, `dump`, `analyze`).
-    Masks(cli::masks::Args),
+    /// EPP of each architecture vs its software baseline (eq. 4 and eq. 5): `synthetic`, `actor`, `bayesnet`, `rnn`, `pca`, `hyperenc`, `versus`.
+    #[command(subcommand)]
+    Epp(cli::epp::WorkloadCmd),
+    /// Record, dump and analyse mask bitstreams (`record`, `dump`, `analyze`, `calibrate`, `power`).
+    #[command(subcommand)]
+    Masks(cli::masks::MasksCmd),
     /// Run the host's fixed-point MLP engine: `psoc host run` (cycles, energy, saturations).
-    Host(cli::host::Args),
+    #[command(subcommand)]
+    Host(cli::host::HostCmd),
     /// Train DDPG or TRPO with dropout masks from ideal, hardware or recorded sources.
     Train(Box<cli::train::Args>),
     /// Replay a finished run's policy: returns and the qpos/qvel trajectory (`psoc eval RUN_DIR`).
@@ -36,7 +41,8 @@ enum Cmd {
     /// Exploration signature of mask sources on a trained policy (Δa variance, autocorrelation).
     Explore(cli::explore::Args),
     /// Grids of training runs: plan, run (here or as a Slurm array), status, report.
-    Sweep(cli::sweep::Args),
+    #[command(subcommand)]
+    Sweep(cli::sweep::Cmd),
     /// The whole story on the shipped architectures, as one report (`make run`).
     Demo(cli::demo::Args),
     /// The model against the PCMOS literature: each published quantity PASS, FAIL, CALIBRATED or NOT MODELLED.

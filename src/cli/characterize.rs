@@ -1,18 +1,14 @@
 //! `psoc hw characterize`: characterise the PCMOS switch with ngspice on the SKY130 models and
-//! write the evidence file and the hardware file made from it (`docs/circuit.md`).
+//! write the evidence file and the hardware file made from it (`psoc::circuit::job`,
+//! `docs/circuit.md`).
 
-use psoc::circuit::characterize::{Plan, STANDARD_SUPPLIES_V};
-use psoc::circuit::process::{Corner, DEFAULT_TREE};
-use psoc::circuit::record::{Characterization, default_evidence_path, write_outputs};
-use psoc::error::{Error, Result};
-use psoc::hw::HwModel;
+use psoc::circuit::characterize::STANDARD_SUPPLIES_V;
+use psoc::circuit::job::Settings;
+use psoc::circuit::process::DEFAULT_TREE;
+use psoc::error::Result;
 use std::path::PathBuf;
 
-/// Characterise the switch at one corner: p for input 0 and 1 by Monte Carlo transients under
-/// psoc's own seeded noise (played through XSPICE filesource), the switching threshold, delays,
-/// switching energy and leakage at each supply; fit the delay and energy models; write the
-/// evidence (JSON) and, with --hw-out, a psoc-hw/1 file made from it. Bad input exits 2 and
-/// writes nothing.
+/// `psoc hw characterize`'s flags (its help is `HwCmd::Characterize`'s).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// SKY130 process corner: tt, ss, ff, sf or fs.
@@ -71,118 +67,32 @@ pub struct Args {
 }
 
 pub fn run(a: &Args) -> Result<()> {
-    if let Some(ev) = &a.from_evidence {
-        return from_evidence(a, ev);
-    }
-    let corner = Corner::parse(&a.corner)?;
-    psoc::circuit::process::check_supplies(&a.supplies)?;
-    if a.supplies.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(Error::bad_input("--supplies: valid: strictly increasing values"));
-    }
-    if !(1..=16).contains(&a.processes) {
-        return Err(Error::out_of_range("--processes", a.processes, "[1, 16]"));
-    }
-    psoc::hw::check_keep_p("--target-p", a.target_p)?;
-    // Everything a hardware file needs that can be known before simulating is checked here,
-    // so that minutes of ngspice are not spent on a run whose file would be refused.
-    let template = match &a.hw_out {
-        Some(_) => {
-            if a.supplies.len() < psoc::circuit::record::MIN_FIT_SUPPLIES {
-                return Err(Error::bad_input(format!(
-                    "--supplies: {} given; a hardware file (--hw-out) needs the fits of at least {} supplies",
-                    a.supplies.len(),
-                    psoc::circuit::record::MIN_FIT_SUPPLIES
-                )));
-            }
-            let t = HwModel::load(&a.template)?;
-            if t.mask_generator.pcmos().is_none() {
-                return Err(Error::bad_input(format!(
-                    "--template: {}: not a PCMOS architecture",
-                    a.template.display()
-                )));
-            }
-            Some(t)
-        }
-        None => None,
+    let s = Settings {
+        corner: a.corner.clone(),
+        supplies: a.supplies.clone(),
+        sigma_v: a.sigma_v,
+        samples: a.samples,
+        hold_s: a.hold_s,
+        seed: a.seed,
+        processes: a.processes,
+        models: a.models.clone(),
+        evidence: a.evidence.clone(),
+        hw_out: a.hw_out.clone(),
+        template: a.template.clone(),
+        target_p: a.target_p,
+        name: a.name.clone(),
+        keep_benches: a.keep_benches,
+        figure: a.figure.clone(),
+        from_evidence: a.from_evidence.clone(),
     };
-    let mut plan = Plan::standard(corner, a.seed);
-    plan.supplies_v = a.supplies.clone();
-    plan.sigma_v = a.sigma_v;
-    plan.samples = a.samples;
-    if !(a.hold_s.is_finite() && (1e-10..=1e-5).contains(&a.hold_s)) {
-        return Err(Error::out_of_range("--hold-s", a.hold_s, "[1e-10, 1e-5] s"));
-    }
-    plan.timing.hold_s = a.hold_s;
-    plan.timing.max_step_s = a.hold_s / 5.0;
-    let work = psoc::circuit::characterize::work_dir(corner.lib_section());
-    let result = Characterization::run(&plan, &a.models, &work, a.processes);
-    let c = match result {
-        Ok(c) => c,
-        Err(e) => {
-            // The folder of a failed bench is kept: its netlist and log are named in `e`.
-            return Err(e);
-        }
+    let w = s.run(&mut |t| print!("{t}"), &mut |n| eprintln!("{n}"))?;
+    let (Some(mut e), Some(out)) = (w.hw_error, &a.hw_out) else {
+        return Ok(());
     };
-    if a.keep_benches {
-        eprintln!("benches kept in {}", work.display());
-    } else {
-        let _ = std::fs::remove_dir_all(&work);
-    }
-    let name = a.name.clone().unwrap_or_else(|| match corner {
-        Corner::Tt => "pcmos-sky130".to_string(),
-        c => format!("pcmos-sky130-{}", c.lib_section()),
-    });
-    let evidence = a
-        .evidence
-        .clone()
-        .unwrap_or_else(|| default_evidence_path(corner));
-    // The evidence is written before the hardware file is made: a target p the circuit cannot
-    // reach is known only now, and the measurements must not be lost with it.
-    write_outputs(&c, &evidence, None)?;
-    print!("{}", c.text());
-    println!("written: {}", evidence.display());
-    if let (Some(p), Some(t)) = (&a.hw_out, &template) {
-        let m = c
-            .hw_model(t, &a.template.display().to_string(), &name, a.target_p)
-            .map_err(|mut e| {
-                e.message = format!(
-                    "{}\n(the characterisation is kept in {ev}: make the hardware file from it with \
-                     `psoc hw characterize --from-evidence {ev} --hw-out {out} --target-p P`)",
-                    e.message,
-                    ev = evidence.display(),
-                    out = p.display()
-                );
-                e
-            })?;
-        write_outputs(&c, &evidence, Some((p.as_path(), &m)))?;
-        println!("written: {}", p.display());
-    }
-    write_figure(a, &c)
-}
-
-fn write_figure(a: &Args, c: &Characterization) -> Result<()> {
-    if let Some(f) = &a.figure {
-        let svg = psoc::circuit::record::p_figure_svg(c)?;
-        psoc::report::write_atomic(f, svg.as_bytes())?;
-        println!("written: {}", f.display());
-    }
-    Ok(())
-}
-
-/// `--from-evidence`: the table, the figure and the hardware file from a recorded characterisation.
-fn from_evidence(a: &Args, ev: &std::path::Path) -> Result<()> {
-    let c = Characterization::load(ev)?;
-    print!("{}", c.text());
-    if let Some(out) = &a.hw_out {
-        let t = HwModel::load(&a.template)?;
-        let name = a.name.clone().unwrap_or_else(|| match c.plan.corner {
-            Corner::Tt => "pcmos-sky130".to_string(),
-            k => format!("pcmos-sky130-{}", k.lib_section()),
-        });
-        let m = c.hw_model(&t, &a.template.display().to_string(), &name, a.target_p)?;
-        let text = psoc::report::pretty_json(&m)?;
-        psoc::report::write_atomic(out, format!("{text}\n").as_bytes())?;
-        println!("written: {}", out.display());
-    }
-    write_figure(a, &c)
+    let (ev, out) = (w.evidence.display(), out.display());
+    e.message += &format!(
+        "\n(the characterisation is kept in {ev}: make the hardware file from it with \
+         `psoc hw characterize --from-evidence {ev} --hw-out {out} --target-p P`)"
+    );
+    Err(e)
 }

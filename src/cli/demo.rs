@@ -12,8 +12,8 @@ pub struct Args {
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
-    /// Architecture files. Default: the four shipped ones in hw-models/.
-    #[arg(long = "hw", value_name = "FILE")]
+    /// Architecture files (repeatable; by default the four shipped ones).
+    #[arg(long = "hw", value_name = "FILE", default_values = demo::SHIPPED_HW)]
     pub hw: Vec<PathBuf>,
     /// Environment of the training demonstration. Default Hopper-v5.
     #[arg(long, default_value = "Hopper-v5")]
@@ -26,16 +26,8 @@ pub struct Args {
 }
 
 pub fn run(a: &Args) -> Result<()> {
-    let hw = if a.hw.is_empty() {
-        ["software-baseline", "cmos-lfsr", "pcmos-sa1100", "pcmos-modern"]
-            .iter()
-            .map(|n| PathBuf::from(format!("hw-models/{n}.json")))
-            .collect()
-    } else {
-        a.hw.clone()
-    };
     let cfg = DemoConfig {
-        hw,
+        hw: a.hw.clone(),
         env: a.env.clone(),
         epochs: a.epochs,
         seed: a.seed,

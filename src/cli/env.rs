@@ -6,14 +6,7 @@ use std::path::PathBuf;
 use clap::{Args as ClapArgs, Subcommand};
 
 use psoc::env;
-use psoc::error::{Error, Result};
-
-/// Run the MuJoCo environments (Hopper-v5, HalfCheetah-v5).
-#[derive(Debug, ClapArgs)]
-pub struct Args {
-    #[command(subcommand)]
-    pub cmd: EnvCmd,
-}
+use psoc::error::Result;
 
 #[derive(Debug, Subcommand)]
 pub enum EnvCmd {
@@ -40,23 +33,9 @@ pub struct RolloutArgs {
     pub out: PathBuf,
 }
 
-fn rollout_cmd(a: &RolloutArgs) -> Result<()> {
-    let doc = env::replay::rollout_files(&a.env.to_string(), &a.state, &a.actions)?;
-    let mut text =
-        serde_json::to_string(&doc).map_err(|e| Error::internal(format!("serialising the rollout: {e}")))?;
-    text.push('\n');
-    psoc::report::write_atomic(&a.out, text.as_bytes())?;
-    eprintln!(
-        "{}: {} steps of {} written",
-        a.out.display(),
-        doc.steps.len(),
-        doc.env
-    );
+pub fn run(cmd: &EnvCmd) -> Result<()> {
+    let EnvCmd::Rollout(a) = cmd;
+    let line = env::replay::rollout_to_file(&a.env.to_string(), &a.state, &a.actions, &a.out)?;
+    eprintln!("{line}");
     Ok(())
-}
-
-pub fn run(args: &Args) -> Result<()> {
-    match &args.cmd {
-        EnvCmd::Rollout(a) => rollout_cmd(a),
-    }
 }

@@ -1,36 +1,28 @@
-//! `psoc epp synthetic | actor | bayesnet | rnn | pca | hyperenc`: EPP of each architecture
-//! against its software baseline (eq. 4 measured next to eq. 5 predicted) on one of six
-//! workloads, each with its own flags. The reports are `epp::{synthetic_report, actor_report,
-//! bayesnet_report}` and, for the PSOC papers' applications, `epp::apps_report`.
+//! `psoc epp synthetic | actor | bayesnet | rnn | pca | hyperenc | versus`: EPP of each
+//! architecture against its software baseline (eq. 4 measured next to eq. 5 predicted) on one
+//! of six workloads, each with its own flags; the reports are the library's (`psoc::epp`).
 
 use clap::{Args as ClapArgs, Subcommand};
 use psoc::epp::actor::{self, ActorWorkload};
 use psoc::epp::actor_report::ActorReport;
 use psoc::epp::apps::App;
 use psoc::epp::apps_report::AppReport;
-use psoc::epp::archs::{Architecture, load_architectures};
+use psoc::epp::archs::load_architectures;
 use psoc::epp::bayesnet::{DEFAULT_NODE_CYCLES, DEFAULT_SAMPLE_CYCLES};
 use psoc::epp::bayesnet_report::{BayesnetReport, BayesnetSettings, NODE_CYCLE_SWEEP};
 use psoc::epp::hyperenc::{Hyperenc, HyperencParams};
+use psoc::epp::output::WorkloadReport;
 use psoc::epp::pca::{Pca, PcaParams};
 use psoc::epp::rnn::{Rnn, RnnParams};
 use psoc::epp::synthetic::{self, Workload};
 use psoc::epp::synthetic_report::{FluxSweepReport, FluxSweepSettings, SyntheticReport};
 use psoc::epp::versus;
 use psoc::error::Result;
-use psoc::hw::HwModel;
+use psoc::hw::KeepP;
+use psoc::nn::DropoutAt;
 use psoc::report::pretty_json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// Measure each architecture's energy-performance product against the same host making its
-/// mask bits in software, and compare Γ measured (eq. 4) with Γ predicted (eq. 5).
-#[derive(Debug, ClapArgs)]
-pub struct Args {
-    #[command(subcommand)]
-    pub workload: WorkloadCmd,
-}
-
-/// The workloads.
 #[derive(Debug, Subcommand)]
 pub enum WorkloadCmd {
     /// R requests of B mask bits, each after H deterministic host cycles; `--sweep-flux` sweeps
@@ -53,7 +45,6 @@ pub enum WorkloadCmd {
     Versus(VersusArgs),
 }
 
-/// `psoc epp versus`.
 #[derive(Debug, ClapArgs)]
 pub struct VersusArgs {
     /// The architecture (default: the embedded pcmos-sa1100 model).
@@ -94,21 +85,20 @@ pub struct Common {
     pub json: bool,
 }
 
-/// `psoc epp synthetic`.
 #[derive(Debug, ClapArgs)]
 pub struct SyntheticArgs {
     #[command(flatten)]
     pub common: Common,
-    /// R: requests in the workload. Default 1000.
-    #[arg(long, value_name = "R")]
-    pub requests: Option<u64>,
-    /// B: mask bits per request. Default 32.
-    #[arg(long, value_name = "B")]
-    pub bits: Option<u64>,
-    /// H: deterministic host cycles before each request. Default 2000 (with --sweep-flux, H is
-    /// set by each flux).
-    #[arg(long = "host-cycles", value_name = "H", conflicts_with = "sweep_flux")]
-    pub host_cycles: Option<u64>,
+    /// R: requests in the workload.
+    #[arg(long, value_name = "R", default_value_t = synthetic::DEFAULT_REQUESTS)]
+    pub requests: u64,
+    /// B: mask bits per request.
+    #[arg(long, value_name = "B", default_value_t = synthetic::DEFAULT_BITS)]
+    pub bits: u64,
+    /// H: deterministic host cycles before each request (with --sweep-flux, H is set by each
+    /// flux).
+    #[arg(long = "host-cycles", value_name = "H", default_value_t = synthetic::DEFAULT_HOST_CYCLES, conflicts_with = "sweep_flux")]
+    pub host_cycles: u64,
     /// Keep probability (overrides the files' PCMOS operating points; LFSR and software
     /// default to 0.8). Range (0.5, 1).
     #[arg(long, value_name = "P")]
@@ -128,35 +118,40 @@ pub struct SyntheticArgs {
     pub flux_per_decade: u32,
 }
 
-/// `psoc epp actor`.
 #[derive(Debug, ClapArgs)]
 pub struct ActorArgs {
     #[command(flatten)]
     pub common: Common,
-    /// Keep probability of the actor's dropout. Default 0.8.
-    #[arg(long, value_name = "P", conflicts_with = "from_run")]
-    pub keep: Option<f64>,
-    /// Widths input, hidden…, output. Default 11,32,32,3 (Hopper-v5's DDPG actor).
+    /// Keep probability of the actor's dropout.
+    #[arg(long, value_name = "P", default_value_t = actor::DEFAULT_KEEP, conflicts_with = "from_run")]
+    pub keep: f64,
+    /// Widths input, hidden…, output (by default Hopper-v5's DDPG actor).
     #[arg(
         long,
         value_name = "W,W,…",
         value_delimiter = ',',
+        default_value = "11,32,32,3",
         conflicts_with = "from_run"
     )]
-    pub layers: Option<Vec<usize>>,
-    /// Dropout positions, `input`, `hidden1`, … or `none`. Default input.
-    #[arg(long = "dropout-at", value_name = "POS,…", conflicts_with = "from_run")]
-    pub dropout_at: Option<String>,
-    /// Forward passes per architecture. Default 100000.
-    #[arg(long, value_name = "N")]
-    pub forwards: Option<u64>,
+    pub layers: Vec<usize>,
+    /// Dropout positions, `input`, `hidden1`, … or `none`.
+    #[arg(
+        long = "dropout-at",
+        value_name = "POS,…",
+        default_value = "input",
+        conflicts_with = "from_run"
+    )]
+    pub dropout_at: DropoutAt,
+    /// Forward passes per architecture.
+    #[arg(long, value_name = "N", default_value_t = actor::DEFAULT_FORWARDS)]
+    pub forwards: u64,
     /// Take the layers, dropout positions and keep p from a training run's config.json.
     #[arg(long = "from-run", value_name = "DIR")]
     pub from_run: Option<PathBuf>,
     /// Run at each of these keep probabilities and show how Γ, the energy per mask bit and
     /// the stall fraction move (P1,P2,…).
     #[arg(long = "sweep-keep", value_name = "P,P,…", value_delimiter = ',')]
-    pub sweep_keep: Option<Vec<psoc::hw::KeepP>>,
+    pub sweep_keep: Vec<KeepP>,
 }
 
 /// `psoc epp bayesnet`. Its probabilities are the network's CPT entries, so it takes no keep p.
@@ -270,12 +265,53 @@ pub struct HyperencArgs {
     pub sweep_flux: bool,
 }
 
-pub fn run(a: &Args) -> Result<()> {
-    match &a.workload {
-        WorkloadCmd::Synthetic(s) => run_synthetic(s),
-        WorkloadCmd::Actor(s) => run_actor(s),
-        WorkloadCmd::Bayesnet(s) => run_bayesnet(s),
-        WorkloadCmd::Rnn(s) => run_app::<Rnn>(
+pub fn run(cmd: &WorkloadCmd) -> Result<()> {
+    match cmd {
+        WorkloadCmd::Synthetic(s) => {
+            let archs = load_architectures(&s.common.hw)?;
+            let (keep, seed) = (s.keep, s.common.seed);
+            if s.sweep_flux {
+                let settings = FluxSweepSettings {
+                    requests: s.requests,
+                    bits_per_request: s.bits,
+                    flux_min: s.flux_min,
+                    flux_max: s.flux_max,
+                    per_decade: s.flux_per_decade,
+                };
+                return show(&s.common, &FluxSweepReport::measure(archs, settings, keep, seed)?);
+            }
+            let w = Workload {
+                requests: s.requests,
+                bits_per_request: s.bits,
+                host_cycles_per_request: s.host_cycles,
+            };
+            show(&s.common, &SyntheticReport::measure(archs, w, keep, seed)?)
+        }
+        WorkloadCmd::Actor(s) => {
+            let archs = load_architectures(&s.common.hw)?;
+            let (forwards, seed) = (s.forwards, s.common.seed);
+            let w = match &s.from_run {
+                Some(dir) => psoc::train::sources::actor_workload_of_run(dir, forwards, seed)?,
+                None => ActorWorkload::new(s.layers.clone(), &s.dropout_at, s.keep, forwards, seed)?,
+            };
+            let sweep: Vec<f64> = s.sweep_keep.iter().map(|k| k.get()).collect();
+            show(&s.common, &ActorReport::measure(archs, w, &sweep)?)
+        }
+        WorkloadCmd::Bayesnet(s) => {
+            let archs = load_architectures(&s.common.hw)?;
+            let settings = BayesnetSettings {
+                net_path: s.net.clone(),
+                samples: s.samples,
+                sample_cycles: s.sample_cycles,
+                node_cycles: match s.sweep_flux {
+                    true => NODE_CYCLE_SWEEP.to_vec(),
+                    false => vec![s.node_cycles],
+                },
+                seed: s.common.seed,
+            };
+            show(&s.common, &BayesnetReport::measure(archs, settings)?)
+        }
+        WorkloadCmd::Rnn(s) => app::<Rnn>(
             &s.common,
             RnnParams {
                 neurons: s.neurons,
@@ -289,7 +325,7 @@ pub fn run(a: &Args) -> Result<()> {
             },
             s.sweep_flux,
         ),
-        WorkloadCmd::Pca(s) => run_app::<Pca>(
+        WorkloadCmd::Pca(s) => app::<Pca>(
             &s.common,
             PcaParams {
                 size: s.size,
@@ -300,8 +336,7 @@ pub fn run(a: &Args) -> Result<()> {
             },
             s.sweep_flux,
         ),
-        WorkloadCmd::Versus(s) => run_versus(s),
-        WorkloadCmd::Hyperenc(s) => run_app::<Hyperenc>(
+        WorkloadCmd::Hyperenc(s) => app::<Hyperenc>(
             &s.common,
             HyperencParams {
                 message_bits: s.message_bits,
@@ -313,142 +348,38 @@ pub fn run(a: &Args) -> Result<()> {
             },
             s.sweep_flux,
         ),
-    }
-}
-
-/// Print a report (text or JSON), write its files, and say where.
-fn show<S: std::fmt::Display>(
-    c: &Common,
-    text: impl FnOnce() -> String,
-    json: impl FnOnce() -> serde_json::Value,
-    write: impl FnOnce(&Path) -> Result<S>,
-) -> Result<()> {
-    if c.json {
-        println!("{}", pretty_json(&json())?);
-    } else {
-        print!("{}", text());
-    }
-    if let Some(out) = &c.out {
-        let names = write(out)?;
-        if !c.json {
-            println!("\nwritten: {}/{names}", out.display());
-        }
-    }
-    Ok(())
-}
-
-fn architectures(c: &Common) -> Result<Vec<Architecture>> {
-    load_architectures(&c.hw)
-}
-
-fn run_synthetic(a: &SyntheticArgs) -> Result<()> {
-    let archs = architectures(&a.common)?;
-    let requests = a.requests.unwrap_or(synthetic::DEFAULT_REQUESTS);
-    let bits = a.bits.unwrap_or(synthetic::DEFAULT_BITS);
-    let seed = a.common.seed;
-    if a.sweep_flux {
-        let settings = FluxSweepSettings {
-            requests,
-            bits_per_request: bits,
-            flux_min: a.flux_min,
-            flux_max: a.flux_max,
-            per_decade: a.flux_per_decade,
-        };
-        let r = FluxSweepReport::measure(archs, settings, a.keep, seed)?;
-        return show(&a.common, || r.text(), || r.json(), |o| r.write(o));
-    }
-    let w = Workload {
-        requests,
-        bits_per_request: bits,
-        host_cycles_per_request: a.host_cycles.unwrap_or(synthetic::DEFAULT_HOST_CYCLES),
-    };
-    let r = SyntheticReport::measure(archs, w, a.keep, seed)?;
-    show(&a.common, || r.text(), || r.json(), |o| r.write(o))
-}
-
-fn run_actor(a: &ActorArgs) -> Result<()> {
-    let archs = architectures(&a.common)?;
-    let forwards = a.forwards.unwrap_or(actor::DEFAULT_FORWARDS);
-    let seed = a.common.seed;
-    let w = match &a.from_run {
-        Some(dir) => psoc::train::sources::actor_workload_of_run(dir, forwards, seed)?,
-        None => {
-            let layers = a.layers.clone().unwrap_or_else(|| actor::DEFAULT_LAYERS.to_vec());
-            let dropout_at = psoc::nn::parse_positions(
-                a.dropout_at.as_deref().unwrap_or("input"),
-                layers.len().saturating_sub(2),
-            )
-            .map_err(|e| e.context("--dropout-at"))?;
-            ActorWorkload {
-                layers,
-                dropout_at,
-                keep: a.keep.unwrap_or(actor::DEFAULT_KEEP),
-                forwards,
-                seed,
+        WorkloadCmd::Versus(s) => {
+            let r = versus::VersusReport::measure_files(s.hw.as_deref(), &s.against, &s.fluxes, s.seed)?;
+            for n in &r.notes {
+                eprintln!("note: {n}");
             }
+            match s.json {
+                true => println!("{}", pretty_json(&r.json())?),
+                false => print!("{}", r.text()),
+            }
+            if let Some(out) = &s.out {
+                r.write(out)?;
+                eprintln!("wrote {}", out.display());
+            }
+            Ok(())
         }
-    };
-    let r = ActorReport::measure(
-        archs,
-        w,
-        &a.sweep_keep.iter().flatten().map(|k| k.get()).collect::<Vec<_>>(),
-    )?;
-    for n in &r.notes {
-        eprintln!("note: {n}");
     }
-    show(&a.common, || r.text(), || r.json(), |o| r.write(o))
 }
 
-fn run_bayesnet(a: &BayesnetArgs) -> Result<()> {
-    let archs = architectures(&a.common)?;
-    let settings = BayesnetSettings {
-        net_path: a.net.clone(),
-        samples: a.samples,
-        sample_cycles: a.sample_cycles,
-        node_cycles: if a.sweep_flux {
-            NODE_CYCLE_SWEEP.to_vec()
-        } else {
-            vec![a.node_cycles]
-        },
-        seed: a.common.seed,
-    };
-    let r = BayesnetReport::measure(archs, settings)?;
-    for n in &r.notes {
+/// Print a report's notes and the report (text or JSON), write its files, and say where.
+fn show(c: &Common, r: &dyn WorkloadReport) -> Result<()> {
+    for n in r.notes() {
         eprintln!("note: {n}");
     }
-    show(&a.common, || r.text(), || r.json(), |o| r.write(o))
-}
-
-/// One of the PSOC papers' applications: its settings checked before anything is built, then
-/// the shared report.
-fn run_app<A: App>(c: &Common, params: A::Params, sweep: bool) -> Result<()> {
-    A::validate(&params)?;
-    let archs = architectures(c)?;
-    let r = AppReport::<A>::measure(archs, params, sweep, c.seed)?;
-    for n in &r.notes {
-        eprintln!("note: {n}");
-    }
-    show(c, || r.text(), || r.json(), |o| r.write(o))
-}
-
-fn run_versus(a: &VersusArgs) -> Result<()> {
-    let load = |f: Option<&Path>| -> Result<Architecture> {
-        let (model, text, origin) = HwModel::load_or_default(f)?;
-        Ok(Architecture { model, text, origin })
-    };
-    let (architecture, competitor) = (load(a.hw.as_deref())?, load(Some(&a.against))?);
-    let r = versus::VersusReport::measure(architecture, competitor, &a.fluxes, a.seed)?;
-    for n in &r.notes {
-        eprintln!("note: {n}");
-    }
-    if a.json {
-        println!("{}", pretty_json(&r.json())?);
-    } else {
-        print!("{}", r.text());
-    }
-    if let Some(out) = &a.out {
-        r.write(out)?;
-        eprintln!("wrote {}", out.display());
-    }
+    print!("{}", psoc::epp::output::shown(r, c.json, c.out.as_deref())?);
     Ok(())
+}
+
+/// One of the PSOC papers' applications: its settings checked before any file is read.
+fn app<A: App>(c: &Common, params: A::Params, sweep: bool) -> Result<()> {
+    A::validate(&params)?;
+    show(
+        c,
+        &AppReport::<A>::measure(load_architectures(&c.hw)?, params, sweep, c.seed)?,
+    )
 }

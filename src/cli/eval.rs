@@ -3,9 +3,7 @@
 
 use clap::Args as ClapArgs;
 use psoc::error::Result;
-use psoc::report::{eng, pretty_json, render_table};
-use psoc::train::eval::{EvalSettings, evaluate_policy, write_eval};
-use psoc::train::policy::load_policy;
+use psoc::train::eval::{EvalSettings, evaluate_run};
 use std::path::PathBuf;
 
 /// Evaluate a saved policy deterministically: no exploration noise; dropout off unless
@@ -33,62 +31,11 @@ pub struct Args {
 }
 
 pub fn run(a: &Args) -> Result<()> {
-    let policy = load_policy(&a.run)?;
     let settings = EvalSettings {
         episodes: a.episodes,
         seed: a.seed,
         keep: a.keep,
     };
-    let ev = evaluate_policy(&policy, &settings)?;
-    let out = a.out.clone().unwrap_or_else(|| a.run.join("eval"));
-    write_eval(&out, &a.run, &ev)?;
-    if a.json {
-        let returns: Vec<f64> = ev.episodes.iter().map(|e| e.return_sum).collect();
-        let steps: Vec<usize> = ev.episodes.iter().map(|e| e.steps).collect();
-        let v = serde_json::json!({
-            "env": ev.env, "settings": ev.settings, "masks": ev.masks, "mask_bits": ev.mask_bits,
-            "returns": returns, "steps": steps, "mean_return": ev.mean_return(),
-            "out": out.display().to_string(),
-        });
-        println!("{}", pretty_json(&v)?);
-        return Ok(());
-    }
-    let rows: Vec<Vec<String>> = ev
-        .episodes
-        .iter()
-        .enumerate()
-        .map(|(i, e)| {
-            vec![
-                i.to_string(),
-                e.seed.to_string(),
-                format!("{:.3}", e.return_sum),
-                e.steps.to_string(),
-                if e.terminated { "terminated" } else { "time limit" }.into(),
-            ]
-        })
-        .collect();
-    println!(
-        "{}: {} episodes of `{}`, {}\n",
-        a.run.display(),
-        ev.episodes.len(),
-        ev.env,
-        match a.keep {
-            Some(k) => format!(
-                "dropout on at keep {k} ({} masks, {} bits)",
-                policy.cfg.masks, ev.mask_bits
-            ),
-            None => "dropout off".into(),
-        }
-    );
-    print!(
-        "{}",
-        render_table(&["episode", "seed", "return", "steps", "end"], &rows)
-    );
-    println!(
-        "\nmean return {:.3}; control step {}; written: {}/{{returns.csv, trajectory.json, config.json}}",
-        ev.mean_return(),
-        eng(ev.dt_s, "s"),
-        out.display()
-    );
+    print!("{}", evaluate_run(&a.run, &settings, a.out.as_deref(), a.json)?);
     Ok(())
 }

@@ -2,16 +2,11 @@
 //! resolved view, sweep the keep probability, and make a file from a circuit characterisation.
 
 use clap::{Args as ClapArgs, Subcommand};
-use psoc::error::{Error, Result};
+use psoc::chip::keep_curve::sweep_files;
+use psoc::chip::resolved_text::show;
+use psoc::error::Result;
 use psoc::hw::HwModel;
 use std::path::PathBuf;
-
-/// Check or inspect hardware parameter files (`hw-models/*.json`, format psoc-hw/1).
-#[derive(Debug, ClapArgs)]
-pub struct Args {
-    #[command(subcommand)]
-    pub cmd: HwCmd,
-}
 
 #[derive(Debug, Subcommand)]
 pub enum HwCmd {
@@ -43,101 +38,44 @@ pub enum HwCmd {
     /// throughput; LFSR and software flat; the p an architecture cannot serve marked. Also the
     /// time side: the switch delay (PCMOS delay model), the coprocessor clock, the time per
     /// delivered bit 1/(clock × lanes) (software: T_flux,β) and the energy–delay product per bit.
-    SweepKeep {
-        /// Hardware parameter files.
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
-        /// Lowest p of the grid. Default 0.5.
-        #[arg(long, default_value_t = 0.5)]
-        min: f64,
-        /// Highest p of the grid. Default 1.
-        #[arg(long, default_value_t = 1.0)]
-        max: f64,
-        /// Points of the grid (both ends included). Default 51.
-        #[arg(long, default_value_t = 51)]
-        points: usize,
-        /// Write keep_energy.csv, keep_energy.json and keep_energy.svg here.
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-    },
+    SweepKeep(SweepKeepArgs),
     /// Characterise the PCMOS switch with ngspice on the SkyWater SKY130 models: p for input
     /// 0 and 1 per supply with 95 % intervals, switching threshold, delay, energy, leakage;
-    /// write the evidence and (--hw-out) a psoc-hw/1 file made from it (docs/circuit.md).
+    /// write the evidence and (--hw-out) a psoc-hw/1 file made from it (docs/circuit.md). Bad
+    /// input exits 2 and writes nothing.
     Characterize(crate::cli::characterize::Args),
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    match &args.cmd {
-        HwCmd::Validate { files } => validate(files),
-        HwCmd::Show { file, keep, json } => show(file.as_deref(), *keep, *json),
-        HwCmd::SweepKeep {
-            files,
-            min,
-            max,
-            points,
-            out,
-        } => sweep_keep(files, *min, *max, *points, out.as_deref()),
-        HwCmd::Characterize(a) => crate::cli::characterize::run(a),
-    }
-}
-
-/// Check every file, print each failure once here, and return one summary error so that the
-/// caller's single `error:` line does not repeat any file's message.
-fn validate(files: &[PathBuf]) -> Result<()> {
-    let mut failed = 0usize;
-    for f in files {
-        match HwModel::load(f) {
-            Ok(m) => println!("{}: ok ({})", f.display(), m.name),
-            Err(e) => {
-                failed += 1;
-                eprintln!("error: {e}");
-            }
-        }
-    }
-    if failed == 0 {
-        Ok(())
-    } else {
-        Err(Error::bad_input(format!(
-            "{failed} of {} hardware file(s) invalid",
-            files.len()
-        )))
-    }
-}
-
-fn show(file: Option<&std::path::Path>, keep: Option<f64>, json: bool) -> Result<()> {
-    let (model, _text, origin) = HwModel::load_or_default(file)?;
-    let resolved = psoc::chip::resolved::resolve(&model, keep).map_err(|e| e.context(origin.as_str()))?;
-    if json {
-        let s = serde_json::to_string_pretty(&resolved)
-            .map_err(|e| Error::internal(format!("serialising the resolved model: {e}")))?;
-        println!("{s}");
-    } else {
-        print!("{}", psoc::chip::resolved_text::render_text(&resolved));
-    }
-    Ok(())
-}
-
-fn sweep_keep(
-    files: &[PathBuf],
+#[derive(Debug, ClapArgs)]
+pub struct SweepKeepArgs {
+    /// Hardware parameter files.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Lowest p of the grid. Default 0.5.
+    #[arg(long, default_value_t = 0.5)]
     min: f64,
+    /// Highest p of the grid. Default 1.
+    #[arg(long, default_value_t = 1.0)]
     max: f64,
+    /// Points of the grid (both ends included). Default 51.
+    #[arg(long, default_value_t = 51)]
     points: usize,
-    out: Option<&std::path::Path>,
-) -> Result<()> {
-    use psoc::chip::keep_curve;
-    let grid = keep_curve::keep_grid(min, max, points)?;
-    let mut pts = Vec::new();
-    for f in files {
-        let (model, _, origin) = HwModel::load_or_default(Some(f))?;
-        pts.extend(keep_curve::keep_curve(&model, &origin, &grid)?);
-    }
-    print!("{}", keep_curve::render_text(&pts));
-    if let Some(out) = out {
-        keep_curve::write_files(out, &pts)?;
-        println!(
-            "written: {}/{{keep_energy.csv, keep_energy.json, keep_energy.svg, keep_switch_energy.svg}}",
-            out.display()
-        );
+    /// Write keep_energy.csv, keep_energy.json and keep_energy.svg here.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+pub fn run(cmd: &HwCmd) -> Result<()> {
+    match cmd {
+        HwCmd::Validate { files } => {
+            HwModel::validate_files(files, &mut |l| println!("{l}"), &mut |e| eprintln!("error: {e}"))?
+        }
+        HwCmd::Show { file, keep, json } => print!("{}", show(file.as_deref(), *keep, *json)?),
+        HwCmd::SweepKeep(k) => {
+            let out = k.out.as_deref();
+            print!("{}", sweep_files(&k.files, k.min, k.max, k.points, out)?)
+        }
+        HwCmd::Characterize(a) => crate::cli::characterize::run(a)?,
     }
     Ok(())
 }

@@ -1,26 +1,18 @@
 //! `psoc masks record|dump|analyze|calibrate|power`: record mask traces, export them, run the
 //! quality battery on a trace or straight on a source, measure its false-failure rates over
-//! many seeds, and the bits it needs to detect a source.
+//! many seeds, and the bits it needs to detect a source (`psoc::quality::source`).
 
 use clap::builder::TypedValueParser as _;
 use clap::{Args as ClapArgs, Subcommand};
-use psoc::error::{Error, ErrorKind, Result};
+use psoc::error::{Error, Result};
 use psoc::hw::KeepP;
 use psoc::mask::dump::{DUMP_FORMATS, DumpFormat, dump};
-use psoc::mask::open::{check_bits, open_source};
 use psoc::mask::{OpenSpec, SourceSpec};
-use psoc::quality;
-use std::path::{Path, PathBuf};
-
-/// Default number of bits `analyze` draws from a source (2^20).
-pub const DEFAULT_ANALYZE_BITS: u64 = 1 << 20;
-
-/// Record, export and analyse mask bitstreams.
-#[derive(Debug, ClapArgs)]
-pub struct Args {
-    #[command(subcommand)]
-    pub cmd: MasksCmd,
-}
+use psoc::quality::calibration::DetectionPlan;
+use psoc::quality::source::{self, CalibrateSettings, Input};
+use psoc::quality::{self, Alpha};
+use psoc::report::pretty_json;
+use std::path::PathBuf;
 
 /// Where bits come from: an architecture's coprocessor, the ideal source or a recorded trace.
 /// (Other subcommands can `#[command(flatten)]` this; [`SourceArgs::spec`] gives the library's
@@ -83,28 +75,6 @@ impl SourceArgs {
     }
 }
 
-/// `psoc masks record`: the trace, and a line each for what was written and what it cost.
-fn record(a: &SourceArgs, bits: u64, output: &Path) -> Result<()> {
-    let s = psoc::mask::open::record(&a.spec()?, bits, output)?;
-    eprintln!(
-        "{}: {bits} bits, {} lanes, keep p {}, seed {} ({})",
-        output.display(),
-        s.lanes,
-        s.header.keep_p,
-        a.seed,
-        s.header.arch_name
-    );
-    if let Some(l) = s.source.ledger() {
-        eprintln!(
-            "cost: energy {:.6e} J, time {:.6e} s, stall fraction {:.4}",
-            l.energy_j(),
-            l.time_s(),
-            l.stall_fraction()
-        );
-    }
-    Ok(())
-}
-
 #[derive(Debug, Subcommand)]
 pub enum MasksCmd {
     /// Record N mask bits of a source into a trace file (.psmask).
@@ -131,54 +101,59 @@ pub enum MasksCmd {
         output: Option<PathBuf>,
     },
     /// Run the statistical battery on a trace or on a source; exit 3 when a test fails.
-    Analyze {
-        /// Trace file to analyse (instead of --hw / --ideal).
-        #[arg(conflicts_with = "source")]
-        file: Option<PathBuf>,
-        #[command(flatten)]
-        source: SourceArgs,
-        /// Bits to draw from a source (ignored for a trace). Default 2^20, range [1, 2^31].
-        #[arg(long, value_name = "N")]
-        bits: Option<u64>,
-        /// Family-wise significance level (Holm over the tests that run), range (0, 0.5].
-        #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
-        alpha: quality::Alpha,
-        /// Adjusted p-values below W (and not below alpha) are WEAK. Default 5·alpha, range
-        /// [alpha, 1].
-        #[arg(long, value_name = "W")]
-        weak: Option<f64>,
-        /// Print the report as JSON instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    Analyze(AnalyzeArgs),
     /// The battery's false-failure rates over many seeds of a source (normally --ideal):
     /// per test and family-wise, beside the bound α + 3σ. Exit 3 when a rate exceeds it.
     Calibrate(CalibrateArgs),
     /// The bits the battery needs to detect a source: the battery on --seeds streams at
     /// 2^K, 2^(K+1), … bits until it fails at least --power of them or --max-bits is reached.
-    Power {
-        #[command(flatten)]
-        source: SourceArgs,
-        /// Streams per size: seeds --seed … --seed + N − 1. Range [1, 1000].
-        #[arg(long, value_name = "N", default_value_t = 10)]
-        seeds: u64,
-        /// Share of the streams that must fail, range (0, 1].
-        #[arg(long, value_name = "P", default_value_t = 0.8)]
-        power: f64,
-        /// First size, bits (rounded up to a multiple of the lanes). Default 2^14.
-        #[arg(long, value_name = "N", default_value_t = 1 << 14)]
-        from_bits: u64,
-        /// Largest size, bits, range [1, 2^31]. Default 2^28.
-        #[arg(long, value_name = "N", default_value_t = 1 << 28)]
-        max_bits: u64,
-        #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
-        alpha: quality::Alpha,
-        #[arg(long)]
-        json: bool,
-    },
+    Power(PowerArgs),
 }
 
-/// `psoc masks calibrate`'s options.
+#[derive(Debug, ClapArgs)]
+pub struct AnalyzeArgs {
+    /// Trace file to analyse (instead of --hw / --ideal).
+    #[arg(conflicts_with = "source")]
+    file: Option<PathBuf>,
+    #[command(flatten)]
+    source: SourceArgs,
+    /// Bits to draw from a source (ignored for a trace). Default 2^20, range [1, 2^31].
+    #[arg(long, value_name = "N")]
+    bits: Option<u64>,
+    /// Family-wise significance level (Holm over the tests that run), range (0, 0.5].
+    #[arg(long, value_name = "A", default_value_t = Alpha::constant(0.01))]
+    alpha: Alpha,
+    /// Adjusted p-values below W (and not below alpha) are WEAK. Default 5·alpha, range
+    /// [alpha, 1].
+    #[arg(long, value_name = "W")]
+    weak: Option<f64>,
+    /// Print the report as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, ClapArgs)]
+pub struct PowerArgs {
+    #[command(flatten)]
+    source: SourceArgs,
+    /// Streams per size: seeds --seed … --seed + N − 1. Range [1, 1000].
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    seeds: u64,
+    /// Share of the streams that must fail, range (0, 1].
+    #[arg(long, value_name = "P", default_value_t = 0.8)]
+    power: f64,
+    /// First size, bits (rounded up to a multiple of the lanes). Default 2^14.
+    #[arg(long, value_name = "N", default_value_t = 1 << 14)]
+    from_bits: u64,
+    /// Largest size, bits, range [1, 2^31]. Default 2^28.
+    #[arg(long, value_name = "N", default_value_t = 1 << 28)]
+    max_bits: u64,
+    #[arg(long, value_name = "A", default_value_t = Alpha::constant(0.01))]
+    alpha: Alpha,
+    #[arg(long)]
+    json: bool,
+}
+
 #[derive(Debug, ClapArgs)]
 pub struct CalibrateArgs {
     #[command(flatten)]
@@ -189,8 +164,8 @@ pub struct CalibrateArgs {
     /// Streams: seeds --seed … --seed + N − 1. Range [1, 10^5] (every report is kept until the table is made).
     #[arg(long, value_name = "N", default_value_t = 1000, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     pub streams: u64,
-    #[arg(long, value_name = "A", default_value_t = quality::Alpha::constant(0.01))]
-    pub alpha: quality::Alpha,
+    #[arg(long, value_name = "A", default_value_t = Alpha::constant(0.01))]
+    pub alpha: Alpha,
     /// Threads (the table does not depend on it).
     #[arg(long, value_name = "J", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub jobs: u16,
@@ -204,182 +179,63 @@ pub struct CalibrateArgs {
     pub pvalues: Option<PathBuf>,
 }
 
-pub fn run(args: &Args) -> Result<()> {
-    match &args.cmd {
-        MasksCmd::Record { source, bits, output } => record(source, *bits, output),
+pub fn run(cmd: &MasksCmd) -> Result<()> {
+    match cmd {
+        MasksCmd::Record { source, bits, output } => {
+            let s = psoc::mask::open::record(&source.spec()?, *bits, output)?;
+            eprint!("{}", s.record_text(output, *bits, source.seed));
+            Ok(())
+        }
         MasksCmd::Dump { file, format, output } => dump(file, *format, output.as_deref()),
-        MasksCmd::Analyze {
-            file,
-            source,
-            bits,
-            alpha,
-            weak,
-            json,
-        } => analyze(file.as_deref(), source, *bits, alpha.get(), *weak, *json),
-        MasksCmd::Calibrate(args) => calibrate(args),
-        MasksCmd::Power {
-            source,
-            from_bits,
-            max_bits,
-            alpha,
-            json,
-            seeds,
-            power: share,
-        } => power(source, *seeds, *share, *from_bits, *max_bits, alpha.get(), *json),
-    }
-}
-
-/// `psoc masks analyze`.
-pub fn analyze(
-    file: Option<&Path>,
-    a: &SourceArgs,
-    bits: Option<u64>,
-    alpha: f64,
-    weak: Option<f64>,
-    json: bool,
-) -> Result<()> {
-    let weak = weak.unwrap_or_else(|| quality::default_weak(alpha));
-    if !(weak >= alpha && weak <= 1.0) {
-        return Err(Error::out_of_range(
-            "--weak",
-            weak,
-            &format!("[alpha = {alpha}, 1]"),
-        ));
-    }
-    let report = match file {
-        Some(path) => quality::analyze_trace(path, a.keep.map(KeepP::get), alpha, weak)?,
-        None => {
-            let mut s = open_source(&a.spec()?)?;
-            let n = bits.unwrap_or(DEFAULT_ANALYZE_BITS);
-            check_bits(n, s.lanes, quality::MAX_BITS, "analyze")?;
-            let words = quality::bits::draw(s.source.as_mut(), n)?;
-            let src = format!("{} (seed {})", s.header.arch_name, a.seed);
-            quality::analyze_with(&src, &words, n, s.lanes, s.source.keep_p(), alpha, weak)?
+        MasksCmd::Analyze(a) => {
+            let input = match &a.file {
+                Some(path) => Input::Trace(path, a.source.keep.map(KeepP::get)),
+                None => Input::Source(a.source.spec()?),
+            };
+            let report = source::analyze_input(input, a.bits, a.alpha.get(), a.weak)?;
+            match a.json {
+                true => println!("{}", pretty_json(&report)?),
+                false => print!("{}", report.render_text()),
+            }
+            source::verdict(&report)
         }
-    };
-    if json {
-        let text = serde_json::to_string_pretty(&report)
-            .map_err(|e| Error::internal(format!("report JSON: {e}")))?;
-        println!("{text}");
-    } else {
-        print!("{}", report.render_text());
-    }
-    if report.all_passed() {
-        Ok(())
-    } else {
-        Err(Error {
-            field: None,
-            kind: ErrorKind::TestFailed,
-            message: format!(
-                "{} of {} tests failed family-wise (Holm) at alpha = {}",
-                report.tests_failed, report.tests_run, alpha
-            ),
-        })
-    }
-}
-
-/// The battery on `bits` bits of `a`'s source at seed `seed`.
-fn battery_at(a: &SourceArgs, seed: u64, bits: u64, alpha: f64) -> Result<quality::Report> {
-    let mut a = a.clone();
-    a.seed = seed;
-    let mut s = open_source(&a.spec()?)?;
-    check_bits(bits, s.lanes, quality::MAX_BITS, "battery")?;
-    let words = quality::bits::draw(s.source.as_mut(), bits)?;
-    let src = format!("{} (seed {seed})", s.header.arch_name);
-    quality::analyze(&src, &words, bits, s.lanes, s.source.keep_p(), alpha)
-}
-
-/// `psoc masks calibrate`.
-pub fn calibrate(args: &CalibrateArgs) -> Result<()> {
-    let CalibrateArgs {
-        source: a,
-        bits,
-        streams,
-        alpha,
-        jobs,
-        json,
-        out,
-        pvalues,
-    } = args;
-    let (bits, streams, alpha, jobs, json) = (*bits, *streams, alpha.get(), usize::from(*jobs), *json);
-    let (out, pvalues) = (out.as_deref(), pvalues.as_deref());
-    // Fail on a bad source before starting threads.
-    let name = open_source(&a.spec()?)?.header.arch_name;
-    let first = a.seed;
-    let reports =
-        quality::calibration::run_streams(first, streams, jobs, |seed| battery_at(a, seed, bits, alpha))?;
-    let table = quality::calibration::tabulate(&name, first, &reports);
-    if let Some(p) = pvalues {
-        let csv = quality::calibration::pvalues_csv(first, &reports);
-        psoc::report::write_atomic(p, csv.as_bytes())?;
-    }
-    let text = serde_json::to_string_pretty(&table)
-        .map_err(|e| Error::internal(format!("calibration JSON: {e}")))?;
-    if let Some(p) = out {
-        psoc::report::write_atomic(p, text.as_bytes())?;
-    }
-    if json {
-        println!("{text}");
-    } else {
-        print!("{}", table.render_text());
-    }
-    table.verdict()
-}
-
-/// `psoc masks power`.
-pub fn power(
-    a: &SourceArgs,
-    seeds: u64,
-    share: f64,
-    from: u64,
-    max: u64,
-    alpha: f64,
-    json: bool,
-) -> Result<()> {
-    let plan = quality::calibration::DetectionPlan {
-        first_seed: a.seed,
-        seeds,
-        power: share,
-        from_bits: from,
-        max_bits: max,
-        alpha,
-    };
-    plan.check()?;
-    let s = open_source(&a.spec()?)?;
-    let mut show = |step: &quality::calibration::DetectionStep| {
-        if !json {
-            let tests: Vec<String> = step
-                .failing_tests
-                .iter()
-                .map(|(t, c)| format!("{t} ({c})"))
-                .collect();
-            println!(
-                "{:>12} bits: {} of {} streams fail  {}",
-                step.bits,
-                step.failed_streams,
-                seeds,
-                tests.join(", ")
-            );
+        MasksCmd::Calibrate(c) => {
+            let settings = CalibrateSettings {
+                bits: c.bits,
+                streams: c.streams,
+                alpha: c.alpha.get(),
+                jobs: usize::from(c.jobs),
+                out: c.out.clone(),
+                pvalues: c.pvalues.clone(),
+            };
+            let (table, text) = source::calibrate(&c.source.spec()?, &settings)?;
+            match c.json {
+                true => println!("{text}"),
+                false => print!("{}", table.render_text()),
+            }
+            table.verdict()
         }
-    };
-    let battery = |seed, n| battery_at(a, seed, n, alpha);
-    let d = quality::calibration::detect(
-        &s.header.arch_name,
-        s.source.keep_p(),
-        s.lanes,
-        &plan,
-        battery,
-        &mut show,
-    )?;
-    let detected = d.detected_at_bits;
-    if json {
-        let text = serde_json::to_string_pretty(&d).map_err(|e| Error::internal(e.to_string()))?;
-        println!("{text}");
-    } else {
-        match detected {
-            Some(b) => println!("detected at {b} bits (≥ {share} of {seeds} streams fail)"),
-            None => println!("not detected up to {max} bits"),
+        MasksCmd::Power(p) => {
+            let plan = DetectionPlan {
+                first_seed: p.source.seed,
+                seeds: p.seeds,
+                power: p.power,
+                from_bits: p.from_bits,
+                max_bits: p.max_bits,
+                alpha: p.alpha.get(),
+            };
+            plan.check()?;
+            let show = &mut |step: &quality::calibration::DetectionStep| {
+                if !p.json {
+                    println!("{}", step.line(p.seeds));
+                }
+            };
+            let d = source::detect_source(&p.source.spec()?, &plan, show)?;
+            match p.json {
+                true => println!("{}", pretty_json(&d)?),
+                false => println!("{}", d.conclusion(p.max_bits)),
+            }
+            Ok(())
         }
     }
-    Ok(())
 }

@@ -1,9 +1,8 @@
 //! `psoc simulate`: run the coprocessor against a synthetic host demand and print the ledger.
 
 use clap::Args as ClapArgs;
-use psoc::epp::demand::{DEFAULT_DEMAND, Demand, simulate};
-use psoc::error::{Error, Result};
-use psoc::hw::HwModel;
+use psoc::epp::demand::{DEFAULT_DEMAND, Demand, simulate_file};
+use psoc::error::Result;
 use std::path::PathBuf;
 
 /// Run an architecture's coprocessor for N host cycles of a host that needs
@@ -44,15 +43,6 @@ pub fn run(a: &Args) -> Result<()> {
         keep: a.keep,
         vcd: a.vcd.clone(),
     };
-    d.check()?;
-    let (model, _text, origin) = HwModel::load_or_default(a.hw.as_deref())?;
-    let sim = simulate(&model, &origin, &d)?;
-    if a.json {
-        let s = serde_json::to_string_pretty(&sim.to_json())
-            .map_err(|e| Error::internal(format!("cannot serialise JSON: {e}")))?;
-        println!("{s}");
-    } else {
-        print!("{}", sim.text());
-    }
+    print!("{}", simulate_file(a.hw.as_deref(), &d, a.json)?);
     Ok(())
 }

@@ -8,7 +8,7 @@
 use clap::{Arg, ArgAction, ArgMatches, Args as ClapArgs, Command, Subcommand, value_parser};
 use psoc::error::{Error, Result};
 use psoc::train::flags::{FlagValue, SETTING_FLAGS, SettingFlag};
-use psoc::train::{self, Reporter, TrainConfig};
+use psoc::train::folders::{Launch, launch};
 use serde_json::{Value, json};
 use std::num::NonZeroUsize;
 use std::path::PathBuf;
@@ -59,15 +59,8 @@ pub enum TrainCmd {
 pub struct CompareArgs {
     /// LABEL=DIR[,DIR…], where each DIR holds progress.csv or seed-S/ folders; one per
     /// setting; the first is the control of the Welch tests.
-    #[arg(value_name = "LABEL=DIR", required = true)]
-    pub settings: Vec<String>,
-    #[command(flatten)]
-    pub opts: CompareOpts,
-}
-
-/// The options of a comparison.
-#[derive(Debug, ClapArgs)]
-pub struct CompareOpts {
+    #[arg(value_name = "LABEL=DIR", required = true, value_parser = label_dirs)]
+    pub settings: Vec<(String, Vec<PathBuf>)>,
     /// Write the learning curves (mean, 95% band over seeds) to this SVG file.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
@@ -162,135 +155,42 @@ impl clap::Args for SettingArgs {
     }
 }
 
+/// One setting of `train compare`: LABEL=DIR[,DIR…].
+fn label_dirs(c: &str) -> Result<(String, Vec<PathBuf>)> {
+    let (label, dirs) = c
+        .split_once('=')
+        .ok_or_else(|| Error::bad_input(format!("setting `{c}`: expected LABEL=DIR[,DIR…]")))?;
+    Ok((label.to_string(), dirs.split(',').map(PathBuf::from).collect()))
+}
+
 pub fn run(a: &Args) -> Result<()> {
     if let Some(TrainCmd::Compare(c)) = &a.cmd {
-        return compare(&c.settings, &c.opts);
+        let say = &mut |t: &str| print!("{t}");
+        let (column, last, svg) = (&c.column, c.last.get(), c.svg.as_deref());
+        return psoc::study::report::compare_runs(&c.settings, column, last, svg, say);
     }
-    let jobs = a.jobs.get();
-    let outputs = train::Outputs {
-        tensorboard: a.tensorboard,
-        exp_name: None,
-    };
-    if let Some(dir) = &a.resume {
-        // A resumed run is exactly the run that was started: a setting given now would be
-        // ignored, so it is refused rather than silently dropped.
-        if let Some(flag) = a.settings.flags.first().or(a.config.as_ref().map(|_| &"config")) {
-            return Err(Error::bad_input(format!(
-                "--{flag}: not with --resume ({} resumes with its own config.json; start a new run to change a setting)",
-                dir.display()
-            )));
-        }
-        // A multi-seed folder holds seed-S sub-folders.
-        let subs = train::folders::seed_folders(dir)?;
-        if dir.join("config.json").exists() || subs.is_empty() {
-            let rep = Reporter::auto("", a.plain);
-            let s = train::resume_with(dir, &rep, &outputs)?;
-            println!(
-                "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
-                dir.display(),
-                s.epochs,
-                s.env_steps,
-                s.final_return
-            );
-            return Ok(());
-        }
-        let runs: Vec<(TrainConfig, PathBuf, bool)> = subs
-            .into_iter()
-            .map(|p| (TrainConfig::default(), p, true))
-            .collect();
-        let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-        return report(train::run_many(runs, jobs, a.plain, &outputs), &dirs);
+    // A resumed run is exactly the run that was started: a setting given now would be
+    // ignored, so it is refused rather than silently dropped.
+    if let Some(dir) = &a.resume
+        && let Some(flag) = a.settings.flags.first().or(a.config.as_ref().map(|_| &"config"))
+    {
+        return Err(Error::bad_input(format!(
+            "--{flag}: not with --resume ({} resumes with its own config.json; start a new run to change a setting)",
+            dir.display()
+        )));
     }
-    let out = a.out.clone().expect("clap requires --out");
-    let text = match &a.config {
-        Some(p) => Some((
-            std::fs::read_to_string(p).map_err(|e| Error::io_read(p, e))?,
-            p.display().to_string(),
-        )),
-        None => None,
-    };
-    let config = text.as_ref().map(|(t, n)| (t.as_str(), n.as_str()));
-    let mut runs: Vec<(TrainConfig, PathBuf, bool)> =
-        train::folders::seed_runs(config, &a.settings.overrides, a.settings.seeds.as_deref(), &out)?
-            .into_iter()
-            .map(|(c, d)| (c, d, false))
-            .collect();
-    if runs.len() == 1 {
-        let (cfg, dir, _) = runs.pop().unwrap();
-        let rep = Reporter::auto("", a.plain);
-        let s = train::start_with(&cfg, &dir, &rep, &outputs)?;
-        println!(
-            "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
-            dir.display(),
-            s.epochs,
-            s.env_steps,
-            s.final_return
-        );
-        return Ok(());
-    }
-    let dirs: Vec<PathBuf> = runs.iter().map(|r| r.1.clone()).collect();
-    report(train::run_many(runs, jobs, a.plain, &outputs), &dirs)
-}
-
-fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<()> {
-    let mut first_err = None;
-    for (r, out) in results.into_iter().zip(dirs) {
-        match r {
-            Ok(s) => println!(
-                "{}: {} epochs, {} env steps, final AverageReturn {:.3}",
-                out.display(),
-                s.epochs,
-                s.env_steps,
-                s.final_return
-            ),
-            Err(e) => {
-                eprintln!("error: {e}");
-                first_err.get_or_insert(e);
-            }
-        }
-    }
-    match first_err {
-        Some(e) => Err(Error {
-            field: None,
-            kind: e.kind,
-            message: "one or more runs failed (see above)".into(),
-        }),
-        None => Ok(()),
-    }
-}
-
-fn compare(settings: &[String], a: &CompareOpts) -> Result<()> {
-    use psoc::study::report::{self, Setting};
-    let mut groups = Vec::new();
-    for c in settings {
-        let (label, dir) = c
-            .split_once('=')
-            .ok_or_else(|| Error::bad_input(format!("setting `{c}`: expected LABEL=DIR[,DIR…]")))?;
-        let mut runs: Vec<PathBuf> = Vec::new();
-        for d in dir.split(',') {
-            let dir = PathBuf::from(d);
-            let found = train::folders::run_folders(&dir)?;
-            if found.is_empty() {
-                return Err(Error::bad_input(format!(
-                    "{label}: {} holds no progress.csv",
-                    dir.display()
-                )));
-            }
-            runs.extend(found);
-        }
-        groups.push(Setting {
-            label: label.to_string(),
-            runs,
-            unfinished: 0,
-        });
-    }
-    // The first setting is the control of the tests.
-    let r = report::analyze(&groups, Some(0), &a.column, a.last.get())?;
-    print!("{}", r.markdown());
-    if let Some(p) = &a.svg {
-        let y = format!("{} (mean, 95% band over seeds)", a.column);
-        let svg = report::curves_svg(&r.curves, &a.column, &y, false)?;
-        psoc::report::write_atomic(p, svg.as_bytes())?;
-    }
-    Ok(())
+    launch(&Launch {
+        resume: a.resume.clone(),
+        out: a.out.clone(),
+        config: a.config.clone(),
+        overrides: a.settings.overrides.clone(),
+        seeds: a.settings.seeds.clone(),
+        jobs: a.jobs.get(),
+        plain: a.plain,
+        outputs: psoc::train::Outputs {
+            tensorboard: a.tensorboard,
+            exp_name: None,
+        },
+    })?
+    .finish(&mut |line| println!("{line}"), &mut |e| eprintln!("error: {e}"))
 }

@@ -1,8 +1,8 @@
 //! `psoc validate`: the model's values of the quantities the PCMOS literature published,
 //! each judged PASS, FAIL, CALIBRATED or NOT MODELLED (`docs/VALIDATION.md`).
 
-use psoc::error::{Error, Result};
-use psoc::report::{pretty_json, write_atomic};
+use psoc::error::Result;
+use psoc::report::pretty_json;
 use psoc::validate::{PublishedFile, Report};
 use std::path::PathBuf;
 
@@ -30,37 +30,14 @@ pub struct Args {
 pub fn run(a: &Args) -> Result<()> {
     let file = PublishedFile::load(&a.published)?;
     let report = Report::measure(file, &a.root)?;
-    if a.json {
-        println!("{}", pretty_json(&report.json())?);
-    } else {
-        print!("{}", report.text());
+    match a.json {
+        true => println!("{}", pretty_json(&report.json())?),
+        false => print!("{}", report.text()),
     }
-    for doc in [&a.update_doc, &a.check_doc].into_iter().flatten() {
-        let old = std::fs::read_to_string(doc).map_err(|e| Error::io_read(doc, e))?;
-        let new = report.splice_into(&old, &doc.display().to_string())?;
-        if a.update_doc.is_some() {
-            if new != old {
-                write_atomic(doc, new.as_bytes())?;
-            }
-            eprintln!(
-                "{}: generated block {}",
-                doc.display(),
-                if new == old {
-                    "already current"
-                } else {
-                    "rewritten"
-                }
-            );
-        } else if new != old {
-            return Err(Error {
-                field: None,
-                kind: psoc::error::ErrorKind::TestFailed,
-                message: format!(
-                    "{}: the generated block is out of date; run `psoc validate --update-doc {}`",
-                    doc.display(),
-                    doc.display()
-                ),
-            });
+    let docs = [(&a.update_doc, true), (&a.check_doc, false)];
+    for (doc, update) in docs.into_iter().filter_map(|(d, u)| Some((d.as_ref()?, u))) {
+        if let Some(line) = report.refresh_doc(doc, update)? {
+            eprintln!("{line}");
         }
     }
     report.outcome()
