@@ -337,7 +337,7 @@ pub struct DetectionPlan {
     pub power: f64,
     pub from_bits: u64,
     pub max_bits: u64,
-    pub alpha: f64,
+    pub alpha: super::alpha::Alpha,
 }
 
 impl DetectionPlan {
@@ -396,7 +396,7 @@ pub fn detect(
         keep_p,
         first_seed: plan.first_seed,
         seeds: plan.seeds,
-        alpha: plan.alpha,
+        alpha: plan.alpha.get(),
         power: plan.power,
         steps,
         detected_at_bits: detected,
