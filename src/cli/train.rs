@@ -57,8 +57,9 @@ pub enum TrainCmd {
 /// The settings compared and how.
 #[derive(Debug, ClapArgs)]
 pub struct CompareArgs {
-    /// LABEL=DIR[,DIR…], where each DIR holds progress.csv or seed-S/ folders; one per
-    /// setting; the first is the control of the Welch tests.
+    /// LABEL=SRC[,SRC…], one per setting; each SRC a folder holding progress.csv or run
+    /// folders (seed-S/), or a grid's finished runs GRID@AXIS=VALUE[@AXIS=VALUE…] (GRID@: all;
+    /// packed or not). The first setting is the control of the Welch tests (see --pairs).
     #[arg(value_name = "LABEL=DIR", required = true)]
     pub settings: Vec<String>,
     #[command(flatten)]
@@ -71,6 +72,14 @@ pub struct CompareOpts {
     /// Write the learning curves (mean, 95% band over seeds) to this SVG file.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
+    /// Also write report.md, report.csv, report.json and the curves (against epochs and
+    /// environment steps) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Take the settings two at a time: each pair's second is tested against its first (one
+    /// test per pair) instead of every setting against the first.
+    #[arg(long)]
+    pub pairs: bool,
     /// The progress.csv column to compare.
     #[arg(long, default_value = "AverageReturn")]
     pub column: String,
@@ -260,37 +269,19 @@ fn report(results: Vec<Result<train::RunSummary>>, dirs: &[PathBuf]) -> Result<(
 }
 
 fn compare(settings: &[String], a: &CompareOpts) -> Result<()> {
-    use psoc::study::report::{self, Setting};
-    let mut groups = Vec::new();
-    for c in settings {
-        let (label, dir) = c
-            .split_once('=')
-            .ok_or_else(|| Error::bad_input(format!("setting `{c}`: expected LABEL=DIR[,DIR…]")))?;
-        let mut runs: Vec<PathBuf> = Vec::new();
-        for d in dir.split(',') {
-            let dir = PathBuf::from(d);
-            let found = train::folders::run_folders(&dir)?;
-            if found.is_empty() {
-                return Err(Error::bad_input(format!(
-                    "{label}: {} holds no progress.csv",
-                    dir.display()
-                )));
-            }
-            runs.extend(found);
-        }
-        groups.push(Setting {
-            label: label.to_string(),
-            runs,
-            unfinished: 0,
-        });
-    }
-    // The first setting is the control of the tests.
-    let r = report::analyze(&groups, Some(0), &a.column, a.last.get())?;
+    use psoc::study::output::Study as _;
+    let groups = psoc::study::compare::settings(settings)?;
+    let r = psoc::study::compare::compare(&groups, &a.column, a.last.get(), a.pairs)?;
     print!("{}", r.markdown());
     if let Some(p) = &a.svg {
         let y = format!("{} (mean, 95% band over seeds)", a.column);
-        let svg = report::curves_svg(&r.curves, &a.column, &y, false)?;
+        let svg = psoc::study::report::curves_svg(&r.curves, &a.column, &y, false)?;
         psoc::report::write_atomic(p, svg.as_bytes())?;
+    }
+    if let Some(o) = &a.out {
+        std::fs::create_dir_all(o).map_err(|e| Error::io_write(o, e))?;
+        let files = r.write(o, &a.column)?.join(", ");
+        println!("\nwritten to {} ({files})", o.display());
     }
     Ok(())
 }

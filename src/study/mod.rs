@@ -14,6 +14,8 @@
 //! * [`recorded`]: what a setting's runs were, read back from a finished run's config.json;
 //! * [`pareto`]: the reward–energy front of a report's settings (the actor workload's Γ);
 //! * [`tolerance`]: the battery's and learning's verdicts per non-ideality level;
+//! * [`compare`]: `psoc train compare`: settings named by run folders or by a grid's axis
+//!   values, possibly from several grids, against the first or in pairs;
 //! * [`grid_report`]: `psoc sweep report`'s whole job: reports per facet, decisions, studies, scores;
 //! * [`docblocks`]: the generated blocks of the results documents, made by the reports of the
 //!   committed grids (`psoc sweep doc --check-doc`).
@@ -23,6 +25,7 @@
 //! `train` for the runs' rows, on `epp` for the actor workload's Γ and on `quality` for the
 //! battery.
 
+pub mod compare;
 pub mod design_power;
 pub mod design_report;
 pub mod docblocks;

@@ -92,6 +92,10 @@ pub struct Report {
     pub rows: Vec<Row>,
     #[serde(skip)]
     pub curves: Vec<Curve>,
+    /// The rows are pairs, each second tested against its first (`train compare --pairs`), one
+    /// test per pair, so Holm's p equals Welch's.
+    #[serde(skip)]
+    pub pairs: bool,
 }
 
 struct RunData {
@@ -212,6 +216,7 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
         control: control.map(|c| settings[c].label.clone()),
         rows,
         curves,
+        pairs: false,
     })
 }
 
@@ -379,16 +384,21 @@ pub fn pval(p: f64) -> String {
 impl Report {
     /// The Markdown table.
     pub fn markdown(&self) -> String {
+        let test = if self.pairs {
+            "Welch's t-test of the second setting of each pair against the first (one test per pair, so Holm's p is Welch's)".to_string()
+        } else {
+            format!(
+                "Welch's t-test against the control{}, Holm-corrected",
+                self.control
+                    .as_ref()
+                    .map(|c| format!(" `{c}`"))
+                    .unwrap_or_else(|| " (none given)".into())
+            )
+        };
         let mut s = format!(
             "{} (mean of the last {} epochs per run), mean over seeds with its 95% interval (Student t); \
-             Welch's t-test against the control{}, Holm-corrected; Δ80: the smallest difference 80% power \
-             detects at α = 0.05 with these seeds' spread.\n\n",
-            self.column,
-            self.last_epochs,
-            self.control
-                .as_ref()
-                .map(|c| format!(" `{c}`"))
-                .unwrap_or_else(|| " (none given)".into())
+             {test}; Δ80: the smallest difference 80% power detects at α = 0.05 with these seeds' spread.\n\n",
+            self.column, self.last_epochs,
         );
         s += "| setting | n | final (95% CI) | per seed | Δ vs control | p (Welch) | p (Holm) | Δ80 | acting energy / epoch | acting time / epoch | mask share of energy | mask share of time |\n";
         s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
