@@ -579,24 +579,40 @@ pub fn run(a: &Args) -> Result<()> {
             if update_doc.is_empty() && check_doc.is_empty() {
                 return Err(Error::bad_input("give --update-doc FILE or --check-doc FILE"));
             }
-            for (doc, update) in update_doc
+            let docs: Vec<(&PathBuf, bool)> = update_doc
                 .iter()
                 .map(|d| (d, true))
                 .chain(check_doc.iter().map(|d| (d, false)))
-            {
-                let old = std::fs::read_to_string(doc).map_err(|e| Error::io_read(doc, e))?;
-                let origin = doc.display().to_string();
-                let new = docblocks::splice(&old, &origin, &exe, &root)?;
-                if update {
-                    if new != old {
-                        psoc::report::write_atomic(doc, new.as_bytes())?;
+                .collect();
+            let texts: Vec<(String, String)> = docs
+                .iter()
+                .map(|(d, _)| {
+                    let t = std::fs::read_to_string(d).map_err(|e| Error::io_read(d, e))?;
+                    Ok((t, d.display().to_string()))
+                })
+                .collect::<Result<_>>()?;
+            let made = docblocks::splice_all(&texts, &exe, &root)?;
+            for (((doc, update), (old, origin)), new) in docs.iter().zip(&texts).zip(&made) {
+                if *update {
+                    if new.text != *old {
+                        psoc::report::write_atomic(doc, new.text.as_bytes())?;
+                    }
+                    let mut rewritten = 0;
+                    for f in new.files.iter().filter(|f| f.differs) {
+                        psoc::report::write_atomic(&root.join(&f.path), f.text.as_bytes())?;
+                        rewritten += 1;
                     }
                     eprintln!(
-                        "{origin}: generated blocks {}",
-                        if new == old { "unchanged" } else { "rewritten" }
+                        "{origin}: generated blocks {}; {} tied report files, {rewritten} rewritten",
+                        if new.text == *old {
+                            "unchanged"
+                        } else {
+                            "rewritten"
+                        },
+                        new.files.len()
                     );
                 } else {
-                    docblocks::check(&old, &new, &origin)?;
+                    docblocks::check(old, new, origin)?;
                     eprintln!("{origin}: generated blocks up to date");
                 }
             }

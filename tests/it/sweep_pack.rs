@@ -273,3 +273,121 @@ fn the_results_documents_match_their_packed_grids() {
     assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--update-doc"));
 }
+
+/// `train compare` selects a packed grid's runs by axis values (`GRID@AXIS=VALUE`, `GRID@` for
+/// all), alone or in pairs, and writes the report's files with --out; a document's blocks cut
+/// rows out of its table, and a `files` line ties committed report files to the command, so a
+/// drifted file fails --check-doc and --update-doc writes it back.
+#[test]
+fn compare_selects_a_packed_grid_and_a_doc_ties_its_report_files() {
+    let d = tempfile::tempdir().unwrap();
+    let t = d.path();
+    finished_grid(t);
+    ok(&psoc(&["sweep", "pack", "grid-packed"], t));
+    let out = ok(&psoc(
+        &[
+            "train",
+            "compare",
+            "none=grid-packed@keep=1",
+            "drop=grid-packed@keep=0.8",
+            "all=grid-packed@",
+        ],
+        t,
+    ));
+    assert!(out.contains("| none | 3 (+1 unfinished) |"), "{out}");
+    assert!(out.contains("| all | 6 (+2 unfinished) |"), "{out}");
+    let pairs = ok(&psoc(
+        &[
+            "train",
+            "compare",
+            "--pairs",
+            "a=grid-packed@keep=1",
+            "b=grid-packed@keep=0.8",
+            "c=grid-packed@keep=0.8",
+            "d=grid-packed@keep=1",
+        ],
+        t,
+    ));
+    assert!(
+        pairs.contains("second setting of each pair against the first"),
+        "{pairs}"
+    );
+    assert_eq!(pairs.matches("| control |").count(), 2, "{pairs}");
+    bad(
+        &psoc(&["train", "compare", "a=grid-packed@dropout=1"], t),
+        &["`dropout` is not an axis", "keep, seed"],
+    );
+    bad(
+        &psoc(
+            &[
+                "train",
+                "compare",
+                "--pairs",
+                "a=grid-packed@keep=1",
+                "b=grid-packed@",
+                "c=grid-packed@",
+            ],
+            t,
+        ),
+        &["not pairs"],
+    );
+    bad(
+        &psoc(&["train", "compare", "a=grid-packed@keep=0.3"], t),
+        &["no finished run"],
+    );
+
+    let cmd = "train compare none=grid-packed@keep=1 drop=grid-packed@keep=0.8";
+    ok(&psoc(
+        &[
+            "train",
+            "compare",
+            "none=grid-packed@keep=1",
+            "drop=grid-packed@keep=0.8",
+            "--out",
+            "rep",
+        ],
+        t,
+    ));
+    for f in [
+        "report.md",
+        "report.csv",
+        "report.json",
+        "curves_epoch.svg",
+        "curves_env_steps.svg",
+    ] {
+        assert!(t.join("rep").join(f).is_file(), "{f}");
+    }
+    std::fs::remove_file(t.join("rep/report.csv")).unwrap();
+    let doc = format!(
+        "# d\n\n<!-- psoc sweep doc: begin report.md#1 rows=2 cols=1,2: {cmd} -->\n<!-- psoc sweep doc: end -->\n\
+         <!-- psoc sweep doc: files rep: {cmd} -->\n"
+    );
+    std::fs::write(t.join("d.md"), &doc).unwrap();
+    ok(&psoc(&["sweep", "doc", "--update-doc", "d.md"], t));
+    let made = std::fs::read_to_string(t.join("d.md")).unwrap();
+    assert!(
+        made.contains(
+            "\n| setting | n |\n|---|---|\n| drop | 3 (+1 unfinished) |\n\n<!-- psoc sweep doc: end -->"
+        ),
+        "{made}"
+    );
+    ok(&psoc(&["sweep", "doc", "--check-doc", "d.md"], t));
+    let good = std::fs::read(t.join("rep/report.md")).unwrap();
+    std::fs::write(t.join("rep/report.md"), b"# edited by hand\n").unwrap();
+    let o = psoc(&["sweep", "doc", "--check-doc", "d.md"], t);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rep/report.md differs"));
+    ok(&psoc(&["sweep", "doc", "--update-doc", "d.md"], t));
+    assert_eq!(std::fs::read(t.join("rep/report.md")).unwrap(), good);
+    // The file the folder does not hold is not written: the folder holds what the doc keeps.
+    assert!(!t.join("rep/report.csv").exists());
+    std::fs::write(
+        t.join("e.md"),
+        "<!-- psoc sweep doc: files grid-packed: train compare a=grid-packed@ -->\n",
+    )
+    .unwrap();
+    bad(
+        &psoc(&["sweep", "doc", "--check-doc", "e.md"], t),
+        &["holds no file the command writes"],
+    );
+}
