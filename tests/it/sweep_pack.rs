@@ -241,7 +241,8 @@ fn a_pack_that_lies_is_refused_whole() {
 }
 
 /// The tables RESULTS.md, CODESIGN.md and POWER.md quote from the committed grids are generated
-/// blocks: each equals what its report makes now from the packed grid, and a drifted number fails.
+/// blocks, and the report files they cite are tied to their commands: each equals what its report
+/// (or comparison) makes now from the packed grids, and a drifted number fails.
 #[test]
 fn the_results_documents_match_their_packed_grids() {
     let root = Path::new(crate::common::ROOT);
@@ -261,6 +262,24 @@ fn the_results_documents_match_their_packed_grids() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = tempfile::tempdir().unwrap();
     let doc = std::fs::read_to_string(root.join("docs/CODESIGN.md")).unwrap();
+    // Every report folder under docs/experiments/runs/ that a document cites is tied to it.
+    let docs: String = ["docs/RESULTS.md", "docs/CODESIGN.md", "docs/POWER.md"]
+        .iter()
+        .map(|f| std::fs::read_to_string(root.join(f)).unwrap())
+        .collect();
+    for grid in std::fs::read_dir(root.join("docs/experiments/runs")).unwrap() {
+        let grid = grid.unwrap().path();
+        let name = grid.file_name().unwrap().to_string_lossy().into_owned();
+        for sub in ["report", "report20"] {
+            if grid.join(sub).is_dir() && !name.starts_with("decide-") {
+                let dir = format!("docs/experiments/runs/{name}/{sub}");
+                assert!(
+                    docs.contains(&format!("<!-- psoc sweep doc: files {dir}")),
+                    "{dir}: no `files` line ties it to its command"
+                );
+            }
+        }
+    }
     let from = "| 195.0 [178.7, 211.3] | control |";
     assert!(doc.contains(from));
     let drifted = d.path().join("drifted.md");
