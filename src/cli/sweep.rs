@@ -320,12 +320,13 @@ pub fn run(cmd: &Cmd) -> Result<()> {
         } => {
             let root =
                 std::env::current_dir().map_err(|e| Error::internal(format!("the current folder: {e}")))?;
-            let docs = update_doc.iter().map(|d| (d, true));
-            for (doc, update) in docs.chain(check_doc.iter().map(|d| (d, false))) {
-                eprintln!(
-                    "{}",
-                    psoc::study::docblocks::refresh(doc, update, &exe()?, &root)?
-                );
+            let docs: Vec<(PathBuf, bool)> = update_doc
+                .iter()
+                .map(|d| (d.clone(), true))
+                .chain(check_doc.iter().map(|d| (d.clone(), false)))
+                .collect();
+            for line in psoc::study::docblocks::refresh_all(&docs, &exe()?, &root)? {
+                eprintln!("{line}");
             }
         }
         Cmd::Unpack { dir } => {

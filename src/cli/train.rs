@@ -7,6 +7,7 @@
 
 use clap::{Arg, ArgAction, ArgMatches, Args as ClapArgs, Command, Subcommand, value_parser};
 use psoc::error::{Error, Result};
+use psoc::study::compare::compare_runs;
 use psoc::train::flags::{FlagValue, SETTING_FLAGS, SettingFlag};
 use psoc::train::folders::{Launch, launch};
 use serde_json::{Value, json};
@@ -57,13 +58,22 @@ pub enum TrainCmd {
 /// The settings compared and how.
 #[derive(Debug, ClapArgs)]
 pub struct CompareArgs {
-    /// LABEL=DIR[,DIR…], where each DIR holds progress.csv or seed-S/ folders; one per
-    /// setting; the first is the control of the Welch tests.
-    #[arg(value_name = "LABEL=DIR", required = true, value_parser = label_dirs)]
-    pub settings: Vec<(String, Vec<PathBuf>)>,
+    /// LABEL=SRC[,SRC…], one per setting; each SRC a folder holding progress.csv or run
+    /// folders (seed-S/), or a grid's finished runs GRID@AXIS=VALUE[@AXIS=VALUE…] (GRID@: all;
+    /// packed or not). The first setting is the control of the Welch tests (see --pairs).
+    #[arg(value_name = "LABEL=DIR", required = true)]
+    pub settings: Vec<String>,
     /// Write the learning curves (mean, 95% band over seeds) to this SVG file.
     #[arg(long, value_name = "FILE.svg")]
     pub svg: Option<PathBuf>,
+    /// Also write report.md, report.csv, report.json and the curves (against epochs and
+    /// environment steps) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Take the settings two at a time: each pair's second is tested against its first (one
+    /// test per pair) instead of every setting against the first.
+    #[arg(long)]
+    pub pairs: bool,
     /// The progress.csv column to compare.
     #[arg(long, default_value = "AverageReturn")]
     pub column: String,
@@ -155,19 +165,10 @@ impl clap::Args for SettingArgs {
     }
 }
 
-/// One setting of `train compare`: LABEL=DIR[,DIR…].
-fn label_dirs(c: &str) -> Result<(String, Vec<PathBuf>)> {
-    let (label, dirs) = c
-        .split_once('=')
-        .ok_or_else(|| Error::bad_input(format!("setting `{c}`: expected LABEL=DIR[,DIR…]")))?;
-    Ok((label.to_string(), dirs.split(',').map(PathBuf::from).collect()))
-}
-
 pub fn run(a: &Args) -> Result<()> {
     if let Some(TrainCmd::Compare(c)) = &a.cmd {
-        let say = &mut |t: &str| print!("{t}");
-        let (column, last, svg) = (&c.column, c.last.get(), c.svg.as_deref());
-        return psoc::study::report::compare_runs(&c.settings, column, last, svg, say);
+        let (svg, out, say) = (c.svg.as_deref(), c.out.as_deref(), &mut |t: &str| print!("{t}"));
+        return compare_runs(&c.settings, &c.column, c.last.get(), c.pairs, svg, out, say);
     }
     // A resumed run is exactly the run that was started: a setting given now would be
     // ignored, so it is refused rather than silently dropped.

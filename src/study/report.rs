@@ -92,6 +92,10 @@ pub struct Report {
     pub rows: Vec<Row>,
     #[serde(skip)]
     pub curves: Vec<Curve>,
+    /// The rows are pairs, each second tested against its first (`train compare --pairs`), one
+    /// test per pair, so Holm's p equals Welch's.
+    #[serde(skip)]
+    pub pairs: bool,
 }
 
 struct RunData {
@@ -212,6 +216,7 @@ pub fn analyze(settings: &[Setting], control: Option<usize>, column: &str, last:
         control: control.map(|c| settings[c].label.clone()),
         rows,
         curves,
+        pairs: false,
     })
 }
 
@@ -379,16 +384,21 @@ pub fn pval(p: f64) -> String {
 impl Report {
     /// The Markdown table.
     pub fn markdown(&self) -> String {
+        let test = if self.pairs {
+            "Welch's t-test of the second setting of each pair against the first (one test per pair, so Holm's p is Welch's)".to_string()
+        } else {
+            format!(
+                "Welch's t-test against the control{}, Holm-corrected",
+                self.control
+                    .as_ref()
+                    .map(|c| format!(" `{c}`"))
+                    .unwrap_or_else(|| " (none given)".into())
+            )
+        };
         let mut s = format!(
             "{} (mean of the last {} epochs per run), mean over seeds with its 95% interval (Student t); \
-             Welch's t-test against the control{}, Holm-corrected; Δ80: the smallest difference 80% power \
-             detects at α = 0.05 with these seeds' spread.\n\n",
-            self.column,
-            self.last_epochs,
-            self.control
-                .as_ref()
-                .map(|c| format!(" `{c}`"))
-                .unwrap_or_else(|| " (none given)".into())
+             {test}; Δ80: the smallest difference 80% power detects at α = 0.05 with these seeds' spread.\n\n",
+            self.column, self.last_epochs,
         );
         s += "| setting | n | final (95% CI) | per seed | Δ vs control | p (Welch) | p (Holm) | Δ80 | acting energy / epoch | acting time / epoch | mask share of energy | mask share of time |\n";
         s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -485,46 +495,6 @@ impl Report {
         }
         s
     }
-}
-
-/// `psoc train compare`: finished runs of several settings, each a label and folders holding
-/// progress.csv or `seed-S/` runs, the first the control of the Welch tests; the table goes to
-/// `say`, then the learning curves (mean, 95% band over seeds) to `svg`.
-pub fn compare_runs(
-    settings: &[(String, Vec<PathBuf>)],
-    column: &str,
-    last: usize,
-    svg: Option<&Path>,
-    say: &mut dyn FnMut(&str),
-) -> Result<()> {
-    let mut groups = Vec::new();
-    for (label, dirs) in settings {
-        let mut runs: Vec<PathBuf> = Vec::new();
-        for dir in dirs {
-            let found = crate::train::folders::run_folders(dir)?;
-            if found.is_empty() {
-                return Err(Error::bad_input(format!(
-                    "{label}: {} holds no progress.csv",
-                    dir.display()
-                )));
-            }
-            runs.extend(found);
-        }
-        let (label, unfinished) = (label.clone(), 0);
-        groups.push(Setting {
-            label,
-            runs,
-            unfinished,
-        });
-    }
-    let r = analyze(&groups, Some(0), column, last)?;
-    say(&r.markdown());
-    if let Some(p) = svg {
-        let y = format!("{column} (mean, 95% band over seeds)");
-        let svg = curves_svg(&r.curves, column, &y, false)?;
-        crate::report::write_atomic(p, svg.as_bytes())?;
-    }
-    Ok(())
 }
 
 /// Mean lines with translucent 95% bands, against epochs or environment steps
