@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The exploration signature of every mask source of the DDPG tolerance study
 # (docs/EXPLORATION.md): on the policy of the ideal setting's run of each seed in SEEDS
-# (docs/experiments/runs/tolerance-ddpg/runs.csv), `psoc explore` measures Δa = masked − clean
+# (results/tolerance-ddpg/runs.csv), `psoc explore` measures Δa = masked − clean
 # actions on the clean policy's states for a second ideal stream (the null check), the clean
 # pcmos-sa1100 array and every non-ideality level of docs/experiments/hw/tolerance/, each tested
 # against ideal masks and for its own temporal correlation. Output:
-# docs/experiments/runs/tolerance-ddpg/exploration/seed-S/.
+# results/tolerance-ddpg/exploration/seed-S/.
 #
 # With GEOMETRY=1 (the default) it then trains a short DDPG run of Pendulum-v1 (no MuJoCo) with
 # dropout at hidden1 (32 mask bits a step: one whole word of the 32-lane array, so each unit
@@ -21,7 +21,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PSOC=${PSOC:-target/release/psoc}
-RUNS=docs/experiments/runs/tolerance-ddpg
+RUNS=results/tolerance-ddpg
 # The grid is committed packed (docs/sweeps.md, "The results store"); psoc explore reads a run's
 # policy.json from its folder, so the folders come back first (`psoc sweep pack $RUNS` after).
 if [ -f "$RUNS/pack.zst" ]; then

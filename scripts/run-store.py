@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Keep the committed results store small (docs/sweeps.md, "The results store").
 
-Every run folder under docs/experiments/runs/ keeps in git what a report, a test or a study reads:
+Every run folder under results/ keeps in git what a report, a test or a study reads:
 config.json, progress.csv, done.json (and a grid's sweep.json, runs.csv, looks.json, reports).
 Of the two large per-run files no report reads:
   * host-formats.jsonl (the fixed host's per-epoch formats, ~150 kB a run) is never kept;
@@ -22,13 +22,13 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-RUNS = ROOT / "docs/experiments/runs"
+RUNS = ROOT / "results"
 # (grid, setting column, value, seeds): policies a committed study reads beyond one per setting.
 KEEP = [("tolerance-ddpg", "masks", "ideal", {1, 2, 3})]  # scripts/exploration-signature.sh
 
 
 def tracked():
-    out = subprocess.run(["git", "ls-files", "-z", "docs/experiments/runs"], cwd=ROOT,
+    out = subprocess.run(["git", "ls-files", "-z", "results"], cwd=ROOT,
                          check=True, capture_output=True).stdout.decode()
     return {p for p in out.split("\0") if p}
 

@@ -25,7 +25,7 @@ use crate::stats::Interval;
 use serde::Serialize;
 
 /// Bits the battery draws per setting by default (2²⁰, the size of the committed
-/// `docs/experiments/runs/tolerance-battery/` reports).
+/// `results/tolerance-battery/` reports).
 pub const DEFAULT_BATTERY_BITS: u64 = 1 << 20;
 /// The battery's family-wise significance level by default (`psoc masks analyze`'s).
 pub const DEFAULT_BATTERY_ALPHA: Alpha = Alpha::constant(0.01);

@@ -262,17 +262,17 @@ fn the_results_documents_match_their_packed_grids() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = tempfile::tempdir().unwrap();
     let doc = std::fs::read_to_string(root.join("docs/CODESIGN.md")).unwrap();
-    // Every report folder under docs/experiments/runs/ that a document cites is tied to it.
+    // Every report folder under results/ that a document cites is tied to it.
     let docs: String = ["docs/RESULTS.md", "docs/CODESIGN.md", "docs/POWER.md"]
         .iter()
         .map(|f| std::fs::read_to_string(root.join(f)).unwrap())
         .collect();
-    for grid in std::fs::read_dir(root.join("docs/experiments/runs")).unwrap() {
+    for grid in std::fs::read_dir(root.join("results")).unwrap() {
         let grid = grid.unwrap().path();
         let name = grid.file_name().unwrap().to_string_lossy().into_owned();
         for sub in ["report", "report20"] {
             if grid.join(sub).is_dir() && !name.starts_with("decide-") {
-                let dir = format!("docs/experiments/runs/{name}/{sub}");
+                let dir = format!("results/{name}/{sub}");
                 assert!(
                     docs.contains(&format!("<!-- psoc sweep doc: files {dir}")),
                     "{dir}: no `files` line ties it to its command"
