@@ -409,7 +409,8 @@ impl DesignReport {
                     r.hypotheses
                         .iter()
                         .zip(&r.p)
-                        .map(|(h, p)| format!("{h}: {}", pval(*p)))
+                        // `|d|` would end the table's cell: Markdown's escaped pipe
+                        .map(|(h, p)| format!("{}: {}", h.replace('|', "\\|"), pval(*p)))
                         .collect::<Vec<_>>()
                         .join("; "),
                     if r.level.is_nan() {

@@ -178,12 +178,19 @@ fn parse_tie(line: &str, origin: &str, lineno: usize) -> Result<Tie> {
 
 /// The cells of a table line, as written between its bars.
 fn cells(line: &str) -> Vec<String> {
-    line.trim_end()
-        .trim_start_matches('|')
-        .trim_end_matches('|')
-        .split('|')
-        .map(String::from)
-        .collect()
+    let line = line.trim_end().trim_start_matches('|').trim_end_matches('|');
+    // A cell's own pipe is escaped (`\|`, Markdown's way), so only a bare one ends a cell.
+    let (mut out, mut cell, mut escaped) = (Vec::new(), String::new(), false);
+    for c in line.chars() {
+        if c == '|' && !escaped {
+            out.push(std::mem::take(&mut cell));
+        } else {
+            cell.push(c);
+        }
+        escaped = c == '\\' && !escaped;
+    }
+    out.push(cell);
+    out
 }
 
 /// The N-th Markdown table (1-based) of `text`, as `select` makes it.
@@ -605,6 +612,16 @@ pub fn check(doc: &str, new: &Spliced, origin: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_escaped_pipe_stays_in_its_cell() {
+        let c = cells("| keep=0.9 | d = 0: 0.0174; \\|d\\| ≥ δ: 0.7123 | open |");
+        assert_eq!(
+            c,
+            [" keep=0.9 ", " d = 0: 0.0174; \\|d\\| ≥ δ: 0.7123 ", " open "]
+        );
+        assert_eq!(cells("|a|b|"), ["a", "b"]);
+    }
 
     #[test]
     fn a_spec_is_parsed_and_a_table_cut_out() {
